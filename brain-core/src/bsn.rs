@@ -1,0 +1,272 @@
+//! Behavior Selection Network (paper Fig. 11, MODEL.md §6).
+//!
+//! Drive `i` → input neuron `i` (current `g_drive · drive_i` plus Gaussian noise, σ = 2
+//! [P]) → WTA neuron `j` through weight `W_ij` (drive `i` → behavior `j`, [R] reading of the
+//! paper's indices). WTA neurons excite themselves (`Y_jj`) and inhibit each other (`Y_kj`,
+//! WTA `k` → WTA `j`). A bias current per WTA neuron carries the behavior evaluation
+//! ([`crate::eval`], MODEL.md §7).
+//!
+//! Read-out [R]: the selected behavior is the WTA neuron with the most spikes in the last
+//! window of `window` network steps; a tie (or a silent window) keeps the previous choice.
+
+use crate::neuron::{Izhikevich, NeuronConfig, NeuronParams};
+use crate::noise::NoiseSource;
+use crate::observer::Observer;
+use crate::scalar::{Coef, Scalar};
+use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseParams};
+
+/// Parameters of a BSN with `N` drives and `N` behaviors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BsnConfig<const N: usize> {
+    /// Neuron model of every BSN neuron [P: Izhikevich class I].
+    pub neuron: NeuronConfig,
+    /// Synapse time constant [P: 40 steps].
+    pub synapse: SynapseConfig,
+    /// `w[i][j]`: input neuron `i` (drive `i`) → WTA neuron `j` (behavior `j`) [P for N = 4].
+    pub w: [[f64; N]; N],
+    /// `y[k][j]`: WTA neuron `k` → WTA neuron `j`; the diagonal is self-excitation [P: +3 on
+    /// the diagonal, −3 elsewhere].
+    pub y: [[f64; N]; N],
+    /// Input current of an input neuron per unit of drive level [R: 40].
+    pub g_drive: f64,
+    /// Standard deviation of the Gaussian noise on every input current [P: 2].
+    pub noise_sigma: f64,
+    /// Network steps per read-out window [R: 100].
+    pub window: u32,
+    /// Network steps per robot step [P: 100].
+    pub steps_per_robot_step: u32,
+}
+
+impl<const N: usize> BsnConfig<N> {
+    /// A BSN where drive `i` serves behavior `i` only: `W_ii = 10`, `Y_jj = +3`, `Y_jk = −3`
+    /// (the paper's values without its cross terms).
+    pub fn diagonal() -> Self {
+        BsnConfig {
+            neuron: NeuronConfig::CLASS_1,
+            synapse: SynapseConfig::default(),
+            w: core::array::from_fn(|i| core::array::from_fn(|j| if i == j { 10.0 } else { 0.0 })),
+            y: core::array::from_fn(|k| core::array::from_fn(|j| if k == j { 3.0 } else { -3.0 })),
+            g_drive: 40.0,
+            noise_sigma: 2.0,
+            window: 100,
+            steps_per_robot_step: 100,
+        }
+    }
+
+    /// The same network with every self-excitation `Y_jj` set to `y_self`.
+    pub fn with_self_excitation(mut self, y_self: f64) -> Self {
+        for (j, row) in self.y.iter_mut().enumerate() {
+            row[j] = y_self;
+        }
+        self
+    }
+}
+
+impl BsnConfig<4> {
+    /// The paper's first BSN test (§IV.D): W11 = W22 = W33 = W44 = 10;
+    /// W12 = W21 = W31 = W32 = W43 = 1.5; Y_jj = 3; Y_jk = −3.
+    pub fn paper() -> Self {
+        let mut cfg = BsnConfig::<4>::diagonal();
+        for (i, j) in [(0, 1), (1, 0), (2, 0), (2, 1), (3, 2)] {
+            cfg.w[i][j] = 1.5;
+        }
+        cfg
+    }
+}
+
+impl<const N: usize> Default for BsnConfig<N> {
+    fn default() -> Self {
+        BsnConfig::diagonal()
+    }
+}
+
+/// Result of one robot step of the BSN.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BsnOutput<const N: usize> {
+    /// The selected behavior after this robot step (`None` until a WTA neuron has fired).
+    pub winner: Option<usize>,
+    /// Spikes of each input neuron in this robot step.
+    pub input_spikes: [u16; N],
+    /// Spikes of each WTA neuron in this robot step.
+    pub wta_spikes: [u16; N],
+}
+
+/// The Behavior Selection Network with `N` drives and `N` behaviors.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bsn<S: Scalar, const N: usize> {
+    neuron: NeuronParams<S>,
+    synapse: SynapseParams<S>,
+    w: [[Coef<S>; N]; N],
+    y: [[Coef<S>; N]; N],
+    g_drive: Coef<S>,
+    noise_scale: Coef<S>,
+    window: u32,
+    steps_per_robot_step: u32,
+
+    input: [Izhikevich<S>; N],
+    wta: [Izhikevich<S>; N],
+    input_syn: [AlphaSynapse<S>; N],
+    wta_syn: [AlphaSynapse<S>; N],
+    bias: [S; N],
+    noise: NoiseSource,
+
+    input_spiked: [bool; N],
+    wta_spiked: [bool; N],
+    window_counts: [u16; N],
+    window_step: u32,
+    winner: Option<usize>,
+    network_steps: u32,
+}
+
+impl<S: Scalar, const N: usize> Bsn<S, N> {
+    /// A network at rest whose noise is determined by `seed`.
+    pub fn new(cfg: &BsnConfig<N>, seed: u64) -> Self {
+        let neuron = NeuronParams::new(&cfg.neuron);
+        let rest = Izhikevich::new(&neuron);
+        Bsn {
+            neuron,
+            synapse: SynapseParams::new(&cfg.synapse),
+            w: cfg.w.map(|row| row.map(Coef::new)),
+            y: cfg.y.map(|row| row.map(Coef::new)),
+            g_drive: Coef::new(cfg.g_drive),
+            noise_scale: NoiseSource::scale(cfg.noise_sigma),
+            window: cfg.window.max(1),
+            steps_per_robot_step: cfg.steps_per_robot_step,
+            input: [rest; N],
+            wta: [rest; N],
+            input_syn: [AlphaSynapse::default(); N],
+            wta_syn: [AlphaSynapse::default(); N],
+            bias: [S::ZERO; N],
+            noise: NoiseSource::new(seed),
+            input_spiked: [false; N],
+            wta_spiked: [false; N],
+            window_counts: [0; N],
+            window_step: 0,
+            winner: None,
+            network_steps: 0,
+        }
+    }
+
+    /// Sets the bias current of every WTA neuron (the behavior evaluation's output).
+    pub fn set_bias(&mut self, bias: [S; N]) {
+        self.bias = bias;
+    }
+
+    /// The bias currents of the WTA neurons.
+    pub fn bias(&self) -> [S; N] {
+        self.bias
+    }
+
+    /// One network step under the given drive levels (each clamped to `[0, 1]`).
+    pub fn step(&mut self, drives: &[S; N], observer: &mut impl Observer<S>) {
+        let s_in = self.input_syn.map(|syn| syn.s);
+        let s_wta = self.wta_syn.map(|syn| syn.s);
+        let p = &self.neuron;
+        for (i, n) in self.input.iter_mut().enumerate() {
+            let drive = drives[i].clamp_to(S::ZERO, S::ONE);
+            let current = self.g_drive * drive + self.noise.sample(self.noise_scale);
+            self.input_spiked[i] = n.step(p, current);
+        }
+        for (j, n) in self.wta.iter_mut().enumerate() {
+            let mut current = self.bias[j];
+            for (w_i, &s) in self.w.iter().zip(&s_in) {
+                current += w_i[j] * s;
+            }
+            for (y_k, &s) in self.y.iter().zip(&s_wta) {
+                current += y_k[j] * s;
+            }
+            self.wta_spiked[j] = n.step(p, current);
+        }
+        for (syn, &spiked) in self.input_syn.iter_mut().zip(&self.input_spiked) {
+            syn.step(&self.synapse, spiked);
+        }
+        for (syn, &spiked) in self.wta_syn.iter_mut().zip(&self.wta_spiked) {
+            syn.step(&self.synapse, spiked);
+        }
+        for (count, &spiked) in self.window_counts.iter_mut().zip(&self.wta_spiked) {
+            *count = count.saturating_add(u16::from(spiked));
+        }
+        self.window_step += 1;
+        if self.window_step >= self.window {
+            self.close_window();
+        }
+        self.network_steps = self.network_steps.wrapping_add(1);
+        observer.bsn_step(self);
+    }
+
+    /// Ends a read-out window: the most active WTA neuron wins; ties keep the previous choice.
+    fn close_window(&mut self) {
+        let best = self.window_counts.iter().copied().max().unwrap_or(0);
+        let leaders = self.window_counts.iter().filter(|&&c| c == best).count();
+        if best > 0 && leaders == 1 {
+            self.winner = self.window_counts.iter().position(|&c| c == best);
+        }
+        self.window_counts = [0; N];
+        self.window_step = 0;
+    }
+
+    /// Runs one robot step (`steps_per_robot_step` network steps) with the drives held.
+    pub fn robot_step(&mut self, drives: &[S; N], observer: &mut impl Observer<S>) -> BsnOutput<N> {
+        let mut out = BsnOutput {
+            winner: None,
+            input_spikes: [0; N],
+            wta_spikes: [0; N],
+        };
+        for _ in 0..self.steps_per_robot_step {
+            self.step(drives, observer);
+            for (c, &s) in out.input_spikes.iter_mut().zip(&self.input_spiked) {
+                *c = c.saturating_add(u16::from(s));
+            }
+            for (c, &s) in out.wta_spikes.iter_mut().zip(&self.wta_spiked) {
+                *c = c.saturating_add(u16::from(s));
+            }
+        }
+        out.winner = self.winner;
+        out
+    }
+
+    /// The selected behavior (`None` until a window has had a single most active neuron).
+    pub fn winner(&self) -> Option<usize> {
+        self.winner
+    }
+
+    /// Membrane potential of input neuron `i` after the last step (zero if out of range).
+    pub fn input_potential(&self, i: usize) -> S {
+        self.input.get(i).map_or(S::ZERO, |n| n.v)
+    }
+
+    /// Membrane potential of WTA neuron `j` after the last step (zero if out of range).
+    pub fn wta_potential(&self, j: usize) -> S {
+        self.wta.get(j).map_or(S::ZERO, |n| n.v)
+    }
+
+    /// Which input neurons spiked in the last step.
+    pub fn input_spiked(&self) -> &[bool; N] {
+        &self.input_spiked
+    }
+
+    /// Which WTA neurons spiked in the last step.
+    pub fn wta_spiked(&self) -> &[bool; N] {
+        &self.wta_spiked
+    }
+
+    /// Network steps run since construction (wrapping).
+    pub fn network_steps(&self) -> u32 {
+        self.network_steps
+    }
+
+    /// Feeds every state variable to `f`, in a fixed order (for state digests); the noise
+    /// generator's fingerprint goes to `g`.
+    pub fn for_each_state(&self, mut f: impl FnMut(S), g: impl FnMut(u64)) {
+        for n in self.input.iter().chain(&self.wta) {
+            f(n.v);
+            f(n.u);
+        }
+        for syn in self.input_syn.iter().chain(&self.wta_syn) {
+            f(syn.x);
+            f(syn.s);
+        }
+        self.bias.iter().for_each(|&b| f(b));
+        self.noise.for_each_state(g);
+    }
+}

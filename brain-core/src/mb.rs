@@ -1,0 +1,356 @@
+//! Mushroom bodies: the olfactory learning network of the paper's Fig. 2 (MODEL.md §5).
+//!
+//! Layer 1 (sensory): one receptor neuron per odor channel, a punishment neuron and a reward
+//! neuron, each driven by `I = g_in · level` with `level ∈ [0, 1]` from its virtual sensor.
+//! Layer 2 (pre-motor): Escape and Approach.
+//!
+//! - Fixed synapses [P: values; R: wiring]: Punishment → Escape +10, Reward → Approach +10,
+//!   Punishment → Approach −3, Reward → Escape −3, Escape ↔ Approach −3.
+//! - Plastic synapses [P]: every odor → Escape and → Approach, from 0.05, under STDP
+//!   ([`crate::stdp`]) with the 1 % decay every 100 network steps.
+//!
+//! [`MushroomBody::robot_step`] runs one robot step (100 network steps, [P]) with the sensor
+//! levels held, and reads out the pre-motor spike counts: the larger count, if it reaches
+//! `min_spikes`, proposes escape or approach; a tie proposes nothing.
+
+use crate::neuron::{Izhikevich, NeuronConfig, NeuronParams};
+use crate::observer::Observer;
+use crate::scalar::{Coef, Scalar};
+use crate::stdp::{PlasticSynapses, StdpConfig, StdpParams};
+use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseParams};
+
+/// Number of odor channels of the paper's network (Odor1, Odor2).
+pub const PAPER_ODORS: usize = 2;
+
+/// Index of the Escape neuron among the pre-motor neurons (columns of the plastic weights).
+pub const ESCAPE: usize = 0;
+/// Index of the Approach neuron among the pre-motor neurons.
+pub const APPROACH: usize = 1;
+
+/// Parameters of the mushroom-body network.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MbConfig {
+    /// Neuron model of every MB neuron [P: Izhikevich class I].
+    pub neuron: NeuronConfig,
+    /// Synapse time constant [P: 40 steps].
+    pub synapse: SynapseConfig,
+    /// Plasticity of the odor synapses [P: STDP, 0.05, 1 %/100 steps; R: amplitudes].
+    pub stdp: StdpConfig,
+    /// Sensory gain: input current of a sensory neuron at level 1 [R: 40].
+    pub g_in: f64,
+    /// Weight of the fixed excitatory synapses [P: 10].
+    pub w_excitatory: f64,
+    /// Weight of the fixed inhibitory synapses [P: −3].
+    pub w_inhibitory: f64,
+    /// Network steps per robot step [P: 100].
+    pub steps_per_robot_step: u32,
+    /// Fewest pre-motor spikes in a robot step that propose a reaction [R: 1].
+    pub min_spikes: u16,
+}
+
+impl Default for MbConfig {
+    fn default() -> Self {
+        MbConfig {
+            neuron: NeuronConfig::CLASS_1,
+            synapse: SynapseConfig::default(),
+            stdp: StdpConfig::default(),
+            g_in: 40.0,
+            w_excitatory: 10.0,
+            w_inhibitory: -3.0,
+            steps_per_robot_step: 100,
+            min_spikes: 1,
+        }
+    }
+}
+
+/// Sensor levels for one robot step, each in `[0, 1]` (values outside are clamped).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MbInput<S, const O: usize = PAPER_ODORS> {
+    /// Odor level per odor channel.
+    pub odor: [S; O],
+    /// Punishment level.
+    pub punishment: S,
+    /// Reward level.
+    pub reward: S,
+}
+
+impl<S: Scalar, const O: usize> Default for MbInput<S, O> {
+    fn default() -> Self {
+        MbInput {
+            odor: [S::ZERO; O],
+            punishment: S::ZERO,
+            reward: S::ZERO,
+        }
+    }
+}
+
+/// What the pre-motor layer proposes for this robot step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Reaction {
+    /// Neither pre-motor neuron won.
+    #[default]
+    None,
+    /// Escape won.
+    Escape,
+    /// Approach won.
+    Approach,
+}
+
+/// Spike counts and the proposed reaction of one robot step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MbOutput<const O: usize = PAPER_ODORS> {
+    /// Spikes of each odor receptor neuron.
+    pub odor_spikes: [u16; O],
+    /// Spikes of the punishment neuron.
+    pub punishment_spikes: u16,
+    /// Spikes of the reward neuron.
+    pub reward_spikes: u16,
+    /// Spikes of the Escape neuron.
+    pub escape_spikes: u16,
+    /// Spikes of the Approach neuron.
+    pub approach_spikes: u16,
+    /// The proposed reaction.
+    pub reaction: Reaction,
+}
+
+impl<const O: usize> Default for MbOutput<O> {
+    fn default() -> Self {
+        MbOutput {
+            odor_spikes: [0; O],
+            punishment_spikes: 0,
+            reward_spikes: 0,
+            escape_spikes: 0,
+            approach_spikes: 0,
+            reaction: Reaction::None,
+        }
+    }
+}
+
+/// A neuron of the network, for read access.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MbNeuron {
+    /// The receptor neuron of odor channel `i`.
+    Odor(usize),
+    /// The punishment neuron.
+    Punishment,
+    /// The reward neuron.
+    Reward,
+    /// The Escape pre-motor neuron.
+    Escape,
+    /// The Approach pre-motor neuron.
+    Approach,
+}
+
+/// The mushroom-body network with `O` odor channels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MushroomBody<S: Scalar, const O: usize = PAPER_ODORS> {
+    neuron: NeuronParams<S>,
+    synapse: SynapseParams<S>,
+    stdp: StdpParams<S>,
+    g_in: Coef<S>,
+    w_excitatory: Coef<S>,
+    w_inhibitory: Coef<S>,
+    steps_per_robot_step: u32,
+    min_spikes: u16,
+
+    odor: [Izhikevich<S>; O],
+    punishment: Izhikevich<S>,
+    reward: Izhikevich<S>,
+    escape: Izhikevich<S>,
+    approach: Izhikevich<S>,
+
+    odor_syn: [AlphaSynapse<S>; O],
+    punishment_syn: AlphaSynapse<S>,
+    reward_syn: AlphaSynapse<S>,
+    escape_syn: AlphaSynapse<S>,
+    approach_syn: AlphaSynapse<S>,
+
+    plastic: PlasticSynapses<S, O, 2>,
+
+    /// Which neurons spiked in the last network step, in [`MbNeuron`] order.
+    odor_spiked: [bool; O],
+    other_spiked: [bool; 4],
+    network_steps: u32,
+}
+
+impl<S: Scalar, const O: usize> MushroomBody<S, O> {
+    /// A network at rest with every plastic weight at `w_init`.
+    pub fn new(cfg: &MbConfig) -> Self {
+        let neuron = NeuronParams::new(&cfg.neuron);
+        let stdp = StdpParams::new(&cfg.stdp);
+        let rest = Izhikevich::new(&neuron);
+        MushroomBody {
+            neuron,
+            synapse: SynapseParams::new(&cfg.synapse),
+            stdp,
+            g_in: Coef::new(cfg.g_in),
+            w_excitatory: Coef::new(cfg.w_excitatory),
+            w_inhibitory: Coef::new(cfg.w_inhibitory),
+            steps_per_robot_step: cfg.steps_per_robot_step,
+            min_spikes: cfg.min_spikes,
+            odor: [rest; O],
+            punishment: rest,
+            reward: rest,
+            escape: rest,
+            approach: rest,
+            odor_syn: [AlphaSynapse::default(); O],
+            punishment_syn: AlphaSynapse::default(),
+            reward_syn: AlphaSynapse::default(),
+            escape_syn: AlphaSynapse::default(),
+            approach_syn: AlphaSynapse::default(),
+            plastic: PlasticSynapses::new(&stdp),
+            odor_spiked: [false; O],
+            other_spiked: [false; 4],
+            network_steps: 0,
+        }
+    }
+
+    /// Runs one robot step: `steps_per_robot_step` network steps with `input` held, then the
+    /// read-out. `observer` sees the network after every network step.
+    pub fn robot_step(
+        &mut self,
+        input: &MbInput<S, O>,
+        observer: &mut impl Observer<S>,
+    ) -> MbOutput<O> {
+        let level = |x: S| x.clamp_to(S::ZERO, S::ONE);
+        let odor_current = input.odor.map(|x| self.g_in * level(x));
+        let punishment_current = self.g_in * level(input.punishment);
+        let reward_current = self.g_in * level(input.reward);
+
+        let mut out = MbOutput::<O>::default();
+        for _ in 0..self.steps_per_robot_step {
+            self.network_step(&odor_current, punishment_current, reward_current);
+            for (count, &spiked) in out.odor_spikes.iter_mut().zip(&self.odor_spiked) {
+                *count += u16::from(spiked);
+            }
+            let [p, r, e, a] = self.other_spiked.map(u16::from);
+            out.punishment_spikes += p;
+            out.reward_spikes += r;
+            out.escape_spikes += e;
+            out.approach_spikes += a;
+            observer.mb_step(self);
+        }
+        out.reaction = self.read_out(out.escape_spikes, out.approach_spikes);
+        out
+    }
+
+    fn read_out(&self, escape: u16, approach: u16) -> Reaction {
+        if escape >= self.min_spikes && escape > approach {
+            Reaction::Escape
+        } else if approach >= self.min_spikes && approach > escape {
+            Reaction::Approach
+        } else {
+            Reaction::None
+        }
+    }
+
+    /// One network step with the given external currents of the sensory neurons.
+    fn network_step(&mut self, odor_current: &[S; O], punishment_current: S, reward_current: S) {
+        // Synaptic currents from the activations left by the previous step (§3).
+        let s_odor = self.odor_syn.map(|syn| syn.s);
+        let (s_pun, s_rew) = (self.punishment_syn.s, self.reward_syn.s);
+        let (s_esc, s_app) = (self.escape_syn.s, self.approach_syn.s);
+        let i_escape = self.w_excitatory * s_pun
+            + self.w_inhibitory * s_rew
+            + self.w_inhibitory * s_app
+            + self.plastic.input(ESCAPE, &s_odor);
+        let i_approach = self.w_excitatory * s_rew
+            + self.w_inhibitory * s_pun
+            + self.w_inhibitory * s_esc
+            + self.plastic.input(APPROACH, &s_odor);
+
+        let p = &self.neuron;
+        for (i, n) in self.odor.iter_mut().enumerate() {
+            self.odor_spiked[i] = n.step(p, odor_current[i]);
+        }
+        let pun = self.punishment.step(p, punishment_current);
+        let rew = self.reward.step(p, reward_current);
+        let esc = self.escape.step(p, i_escape);
+        let app = self.approach.step(p, i_approach);
+        self.other_spiked = [pun, rew, esc, app];
+
+        let sp = &self.synapse;
+        for (syn, &spiked) in self.odor_syn.iter_mut().zip(&self.odor_spiked) {
+            syn.step(sp, spiked);
+        }
+        self.punishment_syn.step(sp, pun);
+        self.reward_syn.step(sp, rew);
+        self.escape_syn.step(sp, esc);
+        self.approach_syn.step(sp, app);
+
+        self.plastic
+            .step(&self.stdp, &self.odor_spiked, &[esc, app]);
+        self.network_steps = self.network_steps.wrapping_add(1);
+    }
+
+    fn neuron_ref(&self, n: MbNeuron) -> Option<&Izhikevich<S>> {
+        match n {
+            MbNeuron::Odor(i) => self.odor.get(i),
+            MbNeuron::Punishment => Some(&self.punishment),
+            MbNeuron::Reward => Some(&self.reward),
+            MbNeuron::Escape => Some(&self.escape),
+            MbNeuron::Approach => Some(&self.approach),
+        }
+    }
+
+    /// Membrane potential of a neuron after the last network step (zero for an odor channel
+    /// that does not exist).
+    pub fn potential(&self, n: MbNeuron) -> S {
+        self.neuron_ref(n).map_or(S::ZERO, |x| x.v)
+    }
+
+    /// Whether a neuron spiked in the last network step.
+    pub fn spiked(&self, n: MbNeuron) -> bool {
+        match n {
+            MbNeuron::Odor(i) => self.odor_spiked.get(i).copied().unwrap_or(false),
+            MbNeuron::Punishment => self.other_spiked[0],
+            MbNeuron::Reward => self.other_spiked[1],
+            MbNeuron::Escape => self.other_spiked[2],
+            MbNeuron::Approach => self.other_spiked[3],
+        }
+    }
+
+    /// The plastic weight from odor channel `odor` to pre-motor neuron `premotor`
+    /// ([`ESCAPE`] or [`APPROACH`]); zero if either index is out of range.
+    pub fn weight(&self, odor: usize, premotor: usize) -> S {
+        self.plastic
+            .weights()
+            .get(odor)
+            .and_then(|row| row.get(premotor))
+            .copied()
+            .unwrap_or(S::ZERO)
+    }
+
+    /// Sets a plastic weight (clipped to `[0, w_max]`), e.g. to start from a learned state.
+    pub fn set_weight(&mut self, odor: usize, premotor: usize, w: S) {
+        self.plastic.set_weight(&self.stdp, odor, premotor, w);
+    }
+
+    /// Network steps run since construction (wrapping).
+    pub fn network_steps(&self) -> u32 {
+        self.network_steps
+    }
+
+    /// Feeds every state variable to `f`, in a fixed order (for state digests).
+    pub fn for_each_state(&self, mut f: impl FnMut(S)) {
+        let neurons =
+            self.odor
+                .iter()
+                .chain([&self.punishment, &self.reward, &self.escape, &self.approach]);
+        for n in neurons {
+            f(n.v);
+            f(n.u);
+        }
+        let synapses = self.odor_syn.iter().chain([
+            &self.punishment_syn,
+            &self.reward_syn,
+            &self.escape_syn,
+            &self.approach_syn,
+        ]);
+        for syn in synapses {
+            f(syn.x);
+            f(syn.s);
+        }
+        self.plastic.for_each_state(f);
+    }
+}

@@ -1,0 +1,196 @@
+//! Izhikevich class-I spiking neuron (MODEL.md §2), forward-Euler integrated (§1).
+//!
+//! ```text
+//! v' = k2 v² + k1 v + k0 − u + I
+//! u' = a (b v − u)
+//! if v ≥ v_peak: v ← c, u ← u + d
+//! ```
+//! One network step advances the neuron by `h` of Izhikevich's time units, split into
+//! `substeps` equal Euler steps. Both derivatives are evaluated at the state at the start of
+//! each Euler step (plain forward Euler). After each Euler step `v` is clamped below at
+//! `v_min`, so strong inhibition cannot make Euler diverge.
+
+use crate::scalar::{Coef, Scalar};
+
+/// Parameters of an Izhikevich neuron, in Izhikevich's units (mV, ms-like time units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeuronConfig {
+    /// Recovery time scale `a` [R: Izhikevich's class-1 value 0.02].
+    pub a: f64,
+    /// Recovery sensitivity `b` [R: class-1 value −0.1].
+    pub b: f64,
+    /// Reset potential `c` [R: class-1 value −55].
+    pub c: f64,
+    /// Recovery increment on a spike `d` [R: class-1 value 6].
+    pub d: f64,
+    /// Quadratic coefficient `k2` of v' [R: 0.04, the authors' group's form].
+    pub k2: f64,
+    /// Linear coefficient `k1` of v' [R: 5; Izhikevich's class-1 variant uses 4.1].
+    pub k1: f64,
+    /// Constant term `k0` of v' [R: 140; the variant uses 108].
+    pub k0: f64,
+    /// Spike peak: `v ≥ v_peak` is a spike [R: 30].
+    pub v_peak: f64,
+    /// Lower clamp of `v` [R: −90].
+    pub v_min: f64,
+    /// Initial membrane potential; `u(0) = b · v0` [R: −70].
+    pub v0: f64,
+    /// Integration step per network step, in Izhikevich's time units [R: 0.5].
+    pub h: f64,
+    /// Euler sub-steps per network step (each of length `h / substeps`) [R: 1].
+    pub substeps: u16,
+}
+
+impl NeuronConfig {
+    /// The class-I neuron of MODEL.md §2: `0.04 v² + 5 v + 140`, rheobase ≈ 22.56.
+    pub const CLASS_1: NeuronConfig = NeuronConfig {
+        a: 0.02,
+        b: -0.1,
+        c: -55.0,
+        d: 6.0,
+        k2: 0.04,
+        k1: 5.0,
+        k0: 140.0,
+        v_peak: 30.0,
+        v_min: -90.0,
+        v0: -70.0,
+        h: 0.5,
+        substeps: 1,
+    };
+
+    /// Izhikevich's own class-1 variant (`0.04 v² + 4.1 v + 108`, from his 2004 figure
+    /// code), rheobase ≈ 2.25.
+    pub const CLASS_1_VARIANT: NeuronConfig = NeuronConfig {
+        k1: 4.1,
+        k0: 108.0,
+        v0: -60.0,
+        ..NeuronConfig::CLASS_1
+    };
+
+    /// The constant input current at which the resting state disappears (saddle-node
+    /// bifurcation of the `v`-`u` system): `(k1 − b)² / (4 k2) − k0`.
+    pub fn rheobase(&self) -> f64 {
+        let k = self.k1 - self.b;
+        k * k / (4.0 * self.k2) - self.k0
+    }
+}
+
+impl Default for NeuronConfig {
+    fn default() -> Self {
+        NeuronConfig::CLASS_1
+    }
+}
+
+/// [`NeuronConfig`] converted once into the working arithmetic (round to nearest).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeuronParams<S: Scalar> {
+    a: Coef<S>,
+    b: Coef<S>,
+    c: S,
+    d: S,
+    k2: Coef<S>,
+    k1: Coef<S>,
+    k0: S,
+    v_peak: S,
+    v_min: S,
+    v0: S,
+    dt: Coef<S>,
+    substeps: u16,
+}
+
+impl<S: Scalar> NeuronParams<S> {
+    /// Converts the configuration. `substeps = 0` is treated as 1.
+    pub fn new(cfg: &NeuronConfig) -> Self {
+        let substeps = cfg.substeps.max(1);
+        NeuronParams {
+            a: Coef::new(cfg.a),
+            b: Coef::new(cfg.b),
+            c: S::from_f64(cfg.c),
+            d: S::from_f64(cfg.d),
+            k2: Coef::new(cfg.k2),
+            k1: Coef::new(cfg.k1),
+            k0: S::from_f64(cfg.k0),
+            v_peak: S::from_f64(cfg.v_peak),
+            v_min: S::from_f64(cfg.v_min),
+            v0: S::from_f64(cfg.v0),
+            dt: Coef::new(cfg.h / substeps as f64),
+            substeps,
+        }
+    }
+}
+
+/// The state of one Izhikevich neuron.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Izhikevich<S> {
+    /// Membrane potential `v` (after any reset this step).
+    pub v: S,
+    /// Recovery variable `u`.
+    pub u: S,
+}
+
+impl<S: Scalar> Izhikevich<S> {
+    /// A neuron at rest: `v = v0`, `u = b · v0`.
+    pub fn new(p: &NeuronParams<S>) -> Self {
+        Izhikevich {
+            v: p.v0,
+            u: p.b * p.v0,
+        }
+    }
+
+    /// Advances one network step under input current `i`; returns whether it spiked.
+    #[inline]
+    pub fn step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
+        let mut spiked = false;
+        for _ in 0..p.substeps {
+            let (v, u) = (self.v, self.u);
+            // At the start of an Euler step v_min ≤ v < v_peak (a crossing is reset at
+            // once), so with the defaults v² ≤ 8100 never comes near the 16.16 limit of
+            // 32768; with other configurations it saturates, which still reads as a spike.
+            let dv = p.k2 * (v * v) + p.k1 * v + p.k0 - u + i;
+            let du = p.a * (p.b * v - u);
+            self.v = (v + p.dt * dv).max_of(p.v_min);
+            self.u = u + p.dt * du;
+            if self.v >= p.v_peak {
+                self.v = p.c;
+                self.u += p.d;
+                spiked = true;
+            }
+        }
+        spiked
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scalar::Fixed;
+
+    #[test]
+    fn rheobase_of_both_forms() {
+        assert!((NeuronConfig::CLASS_1.rheobase() - 22.5625).abs() < 1e-9);
+        assert!((NeuronConfig::CLASS_1_VARIANT.rheobase() - 2.25).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rests_without_input() {
+        let p = NeuronParams::<Fixed>::new(&NeuronConfig::CLASS_1);
+        let mut n = Izhikevich::new(&p);
+        for _ in 0..10_000 {
+            assert!(!n.step(&p, Fixed::ZERO));
+        }
+        // The stable resting point of 0.04 v² + 5.1 v + 140 = 0 (u = b v): v = −87.5.
+        assert!((n.v.to_f64() + 87.5).abs() < 0.05, "v = {:?}", n.v);
+    }
+
+    #[test]
+    fn overshooting_step_saturates_and_spikes() {
+        let p = NeuronParams::<Fixed>::new(&NeuronConfig::CLASS_1);
+        let mut n = Izhikevich::new(&p);
+        n.v = Fixed::from_f64(29.9);
+        // From just below the peak, one step lands far past 181, where v² overflows 16.16.
+        assert!(n.step(&p, Fixed::from_f64(30_000.0)));
+        assert_eq!(n.v, Fixed::from_f64(-55.0));
+        n.v = Fixed::from_f64(200.0);
+        assert!(n.step(&p, Fixed::MAX));
+    }
+}

@@ -1,0 +1,499 @@
+//! The scalar abstraction: the same model code runs in fixed point (the product) and in
+//! `f64` (the reference), so accuracy checks compare one implementation in two arithmetics.
+//!
+//! # The fixed-point format
+//! [`Fixed`] is a signed 32-bit number with 16 integer and 16 fractional bits
+//! ([`fixed::types::I16F16`]): range ±32768, resolution 2⁻¹⁶ ≈ 1.5·10⁻⁵. Every quantity of the
+//! neural model fits with room to spare (membrane potentials −90…30 mV, synaptic states below
+//! about 110, currents of a few hundred, weights 0…20), and a 32 × 32 → 64-bit multiply is a
+//! single `SMULL` on a Cortex-M3/M4. See `docs/decisions/0002-fixed-point-format.md`.
+//!
+//! # Arithmetic rules of [`Fixed`]
+//! - `+`, `-` and unary `-` **saturate** at the ends of the range: an Euler step that
+//!   overshoots the spike peak (v² passes 32768 near v = 181) pins at the range end instead of
+//!   wrapping, and the spike test still sees `v ≥ v_peak`.
+//! - `*` computes the exact 64-bit product, **rounds to nearest** (ties up) and saturates.
+//!   Rounding, not truncation, keeps long products of decay factors unbiased.
+//! - Constants enter through [`Scalar::from_f64`], which rounds to nearest (ties to even) and
+//!   saturates; NaN becomes zero. Truncated constants make spikes systematically late.
+//! - Model *parameters* that multiply state (Izhikevich's `a`, `b`, `0.04`, `1/τ`, decay
+//!   factors, ...) are [`Coef`]s: in fixed point a 32-bit mantissa with its own binary exponent,
+//!   so every parameter keeps 30 significant bits. Stored as 16.16, `0.04` would be 0.039993 and
+//!   `a = 0.02` would be 0.020004; those errors of 1.6·10⁻⁴ and 2.1·10⁻⁴ shift the rheobase and
+//!   make spike trains drift from the reference near threshold by up to 8 %. A `Coef` product
+//!   is still one 32 × 32 → 64-bit multiply, a rounding shift and a saturation.
+//!
+//! None of these operations can panic, in debug or release.
+
+use core::fmt;
+use core::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+
+use fixed::types::I16F16;
+
+/// Number of fractional bits of the fixed-point format, and the scale of [`Scalar::from_q16`].
+pub const FRAC_BITS: u32 = 16;
+
+/// A number the brain can compute with.
+///
+/// Implemented by [`Fixed`] (product) and `f64` (reference). Model code uses only these
+/// operations, so both arithmetics run the very same equations.
+pub trait Scalar:
+    Copy
+    + PartialEq
+    + PartialOrd
+    + Default
+    + fmt::Debug
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + 'static
+{
+    /// Zero.
+    const ZERO: Self;
+    /// One.
+    const ONE: Self;
+    /// Short name of the arithmetic, for reports (`"fixed"`, `"f64"`).
+    const NAME: &'static str;
+
+    /// Converts a constant: round to nearest, saturate at the range ends, NaN → zero.
+    fn from_f64(x: f64) -> Self;
+    /// The value as an `f64` (exact for both implementations).
+    fn to_f64(self) -> f64;
+    /// The number `q · 2⁻¹⁶`, exact in both arithmetics. Stochastic inputs are generated as
+    /// such integers, so the fixed and the `f64` brain see identical noise samples.
+    fn from_q16(q: i32) -> Self;
+    /// The raw bits of the value, for state digests (bit-for-bit comparisons).
+    fn to_bits_u64(self) -> u64;
+
+    /// The representation of a model parameter (see [`Coef`]).
+    type CoefRepr: Copy + PartialEq + fmt::Debug;
+    /// Converts a parameter to its representation, as precisely as the arithmetic allows.
+    fn coef_repr(x: f64) -> Self::CoefRepr;
+    /// `self` times a parameter, rounded to nearest and saturated.
+    fn mul_coef(self, c: Self::CoefRepr) -> Self;
+    /// The parameter's value in this arithmetic (rounded to nearest).
+    fn coef_value(c: Self::CoefRepr) -> Self;
+
+    /// The larger of two values.
+    #[inline]
+    fn max_of(self, other: Self) -> Self {
+        if other > self { other } else { self }
+    }
+    /// The smaller of two values.
+    #[inline]
+    fn min_of(self, other: Self) -> Self {
+        if other < self { other } else { self }
+    }
+    /// `self` limited to `[lo, hi]` (requires `lo <= hi`; NaN maps to `lo`).
+    #[inline]
+    fn clamp_to(self, lo: Self, hi: Self) -> Self {
+        if self >= lo {
+            if self > hi { hi } else { self }
+        } else {
+            lo
+        }
+    }
+}
+
+/// A model parameter that multiplies a state variable: `coef * x` is `x` scaled by the
+/// parameter, computed with the parameter's full precision (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coef<S: Scalar>(S::CoefRepr);
+
+impl<S: Scalar> Coef<S> {
+    /// Converts a parameter value.
+    #[inline]
+    pub fn new(x: f64) -> Self {
+        Coef(S::coef_repr(x))
+    }
+
+    /// The parameter as a plain number of the arithmetic (rounded to nearest).
+    #[inline]
+    pub fn value(self) -> S {
+        S::coef_value(self.0)
+    }
+}
+
+impl<S: Scalar> Mul<S> for Coef<S> {
+    type Output = S;
+    #[inline]
+    fn mul(self, rhs: S) -> S {
+        rhs.mul_coef(self.0)
+    }
+}
+
+/// A fixed-point parameter: `mantissa · 2^−shift`, with `|mantissa| < 2³⁰` as large as the
+/// value allows (30 significant bits for any parameter from 2⁻³² to 2³⁰).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct FixedCoef {
+    mantissa: i32,
+    shift: u32,
+}
+
+/// The largest exponent a [`FixedCoef`] uses; keeps `bits · mantissa` and the rounding term
+/// inside an `i64`.
+const MAX_COEF_SHIFT: u32 = 62;
+
+impl FixedCoef {
+    /// Converts a parameter: NaN → 0, ±∞ and |x| ≥ 2³⁰ saturate.
+    pub fn new(x: f64) -> Self {
+        if x.is_nan() || x == 0.0 {
+            return FixedCoef {
+                mantissa: 0,
+                shift: 0,
+            };
+        }
+        let limit = (1u64 << 30) as f64;
+        let mut shift = MAX_COEF_SHIFT;
+        while shift > 0 && libm::fabs(x) * ((1u64 << shift) as f64) >= limit {
+            shift -= 1;
+        }
+        let scaled = libm::round(x * ((1u64 << shift) as f64));
+        // `as` saturates: only |x| ≥ 2³⁰ at shift 0 reaches the i32 limits.
+        FixedCoef {
+            mantissa: scaled as i32,
+            shift,
+        }
+    }
+
+    /// `x · self`, rounded to nearest and saturated.
+    #[inline]
+    pub fn scale(self, x: Fixed) -> Fixed {
+        let wide = (x.to_bits() as i64) * (self.mantissa as i64);
+        let rounded = if self.shift == 0 {
+            wide
+        } else {
+            (wide + (1i64 << (self.shift - 1))) >> self.shift
+        };
+        Fixed::from_bits(saturate_bits(rounded))
+    }
+}
+
+/// The product arithmetic: saturating, round-to-nearest 16.16 fixed point.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Hash)]
+#[repr(transparent)]
+pub struct Fixed(pub I16F16);
+
+impl Fixed {
+    /// The largest value, 32767.99998.
+    pub const MAX: Fixed = Fixed(I16F16::MAX);
+    /// The smallest value, −32768.
+    pub const MIN: Fixed = Fixed(I16F16::MIN);
+
+    /// The value whose raw representation is `bits` (value = `bits` · 2⁻¹⁶).
+    #[inline]
+    pub const fn from_bits(bits: i32) -> Self {
+        Fixed(I16F16::from_bits(bits))
+    }
+
+    /// The raw representation.
+    #[inline]
+    pub const fn to_bits(self) -> i32 {
+        self.0.to_bits()
+    }
+}
+
+impl fmt::Debug for Fixed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&self.0, f)
+    }
+}
+
+impl fmt::Display for Fixed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&self.0, f)
+    }
+}
+
+/// Saturates a 64-bit intermediate to the 32-bit raw range.
+#[inline]
+fn saturate_bits(wide: i64) -> i32 {
+    if wide > i32::MAX as i64 {
+        i32::MAX
+    } else if wide < i32::MIN as i64 {
+        i32::MIN
+    } else {
+        wide as i32
+    }
+}
+
+impl Add for Fixed {
+    type Output = Fixed;
+    #[inline]
+    fn add(self, rhs: Fixed) -> Fixed {
+        Fixed(self.0.saturating_add(rhs.0))
+    }
+}
+
+impl Sub for Fixed {
+    type Output = Fixed;
+    #[inline]
+    fn sub(self, rhs: Fixed) -> Fixed {
+        Fixed(self.0.saturating_sub(rhs.0))
+    }
+}
+
+impl Mul for Fixed {
+    type Output = Fixed;
+    /// Exact 64-bit product, rounded to nearest (ties toward +∞), saturated.
+    #[inline]
+    fn mul(self, rhs: Fixed) -> Fixed {
+        let wide = (self.to_bits() as i64) * (rhs.to_bits() as i64);
+        let rounded = (wide + (1 << (FRAC_BITS - 1))) >> FRAC_BITS;
+        Fixed::from_bits(saturate_bits(rounded))
+    }
+}
+
+impl Neg for Fixed {
+    type Output = Fixed;
+    #[inline]
+    fn neg(self) -> Fixed {
+        Fixed(self.0.saturating_neg())
+    }
+}
+
+impl AddAssign for Fixed {
+    #[inline]
+    fn add_assign(&mut self, rhs: Fixed) {
+        *self = *self + rhs;
+    }
+}
+
+impl SubAssign for Fixed {
+    #[inline]
+    fn sub_assign(&mut self, rhs: Fixed) {
+        *self = *self - rhs;
+    }
+}
+
+impl Scalar for Fixed {
+    const ZERO: Self = Fixed(I16F16::ZERO);
+    const ONE: Self = Fixed(I16F16::ONE);
+    const NAME: &'static str = "fixed";
+
+    #[inline]
+    fn from_f64(x: f64) -> Self {
+        if x.is_nan() {
+            return Fixed::ZERO;
+        }
+        // `saturating_from_num` rounds to nearest, ties to even.
+        Fixed(I16F16::saturating_from_num(x))
+    }
+
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self.0.to_num::<f64>()
+    }
+
+    #[inline]
+    fn from_q16(q: i32) -> Self {
+        Fixed::from_bits(q)
+    }
+
+    #[inline]
+    fn to_bits_u64(self) -> u64 {
+        self.to_bits() as u32 as u64
+    }
+
+    type CoefRepr = FixedCoef;
+
+    #[inline]
+    fn coef_repr(x: f64) -> FixedCoef {
+        FixedCoef::new(x)
+    }
+
+    #[inline]
+    fn mul_coef(self, c: FixedCoef) -> Fixed {
+        c.scale(self)
+    }
+
+    #[inline]
+    fn coef_value(c: FixedCoef) -> Fixed {
+        c.scale(Fixed::ONE)
+    }
+}
+
+impl Scalar for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const NAME: &'static str = "f64";
+
+    #[inline]
+    fn from_f64(x: f64) -> Self {
+        if x.is_nan() { 0.0 } else { x }
+    }
+
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self
+    }
+
+    #[inline]
+    fn from_q16(q: i32) -> Self {
+        q as f64 / (1u32 << FRAC_BITS) as f64
+    }
+
+    #[inline]
+    fn to_bits_u64(self) -> u64 {
+        self.to_bits()
+    }
+
+    type CoefRepr = f64;
+
+    #[inline]
+    fn coef_repr(x: f64) -> f64 {
+        <f64 as Scalar>::from_f64(x)
+    }
+
+    #[inline]
+    fn mul_coef(self, c: f64) -> f64 {
+        self * c
+    }
+
+    #[inline]
+    fn coef_value(c: f64) -> f64 {
+        c
+    }
+}
+
+/// Single precision: not a product arithmetic, but a yardstick. Where `f32` and `f64` part
+/// ways, the dynamics themselves are sensitive, and no arithmetic can be asked to do better.
+impl Scalar for f32 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    const NAME: &'static str = "f32";
+
+    #[inline]
+    fn from_f64(x: f64) -> Self {
+        if x.is_nan() { 0.0 } else { x as f32 }
+    }
+
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+
+    #[inline]
+    fn from_q16(q: i32) -> Self {
+        // Exact for |q| < 2²⁴, which covers every noise sample (|q| ≤ 131070).
+        q as f32 / (1u32 << FRAC_BITS) as f32
+    }
+
+    #[inline]
+    fn to_bits_u64(self) -> u64 {
+        self.to_bits() as u64
+    }
+
+    type CoefRepr = f32;
+
+    #[inline]
+    fn coef_repr(x: f64) -> f32 {
+        <f32 as Scalar>::from_f64(x)
+    }
+
+    #[inline]
+    fn mul_coef(self, c: f32) -> f32 {
+        self * c
+    }
+
+    #[inline]
+    fn coef_value(c: f32) -> f32 {
+        c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constants_round_to_nearest() {
+        // 0.04 · 2¹⁶ = 2621.44 → 2621; 0.975 · 2¹⁶ = 63897.6 → 63898 (truncation gives 63897).
+        assert_eq!(Fixed::from_f64(0.04).to_bits(), 2621);
+        assert_eq!(Fixed::from_f64(0.975).to_bits(), 63898);
+        assert_eq!(Fixed::from_f64(-0.975).to_bits(), -63898);
+        assert_eq!(Fixed::from_f64(1e12), Fixed::MAX);
+        assert_eq!(Fixed::from_f64(-1e12), Fixed::MIN);
+        assert_eq!(Fixed::from_f64(f64::NAN), Fixed::ZERO);
+        assert_eq!(Fixed::from_f64(f64::INFINITY), Fixed::MAX);
+    }
+
+    #[test]
+    fn add_sub_neg_saturate() {
+        let big = Fixed::from_f64(30000.0);
+        assert_eq!(big + big, Fixed::MAX);
+        assert_eq!(-big - big, Fixed::MIN);
+        assert_eq!(-Fixed::MIN, Fixed::MAX);
+    }
+
+    #[test]
+    fn mul_rounds_to_nearest_and_saturates() {
+        // One LSB times 0.75 rounds up to one LSB; times 0.25 rounds to zero.
+        let lsb = Fixed::from_bits(1);
+        assert_eq!(lsb * Fixed::from_f64(0.75), lsb);
+        assert_eq!(lsb * Fixed::from_f64(0.25), Fixed::ZERO);
+        // v² just past the overflow point (≈181) saturates instead of wrapping.
+        let v = Fixed::from_f64(182.0);
+        assert_eq!(v * v, Fixed::MAX);
+        assert_eq!(v * -v, Fixed::MIN);
+        assert_eq!(Fixed::MIN * Fixed::MIN, Fixed::MAX);
+        let x = Fixed::from_f64(-70.0) * Fixed::from_f64(0.04);
+        // 0.04 is stored as 2621 · 2⁻¹⁶ = 0.039993: the product is off by 4.7e-4.
+        assert!((x.to_f64() + 2.8).abs() < 6e-4);
+    }
+
+    #[test]
+    fn coefficients_keep_thirty_significant_bits() {
+        for c in [
+            0.04,
+            0.02,
+            -0.1,
+            0.025,
+            0.975,
+            core::f64::consts::E,
+            5.0,
+            140.0,
+            1e-6,
+        ] {
+            let k = FixedCoef::new(c);
+            let x = Fixed::from_f64(-70.0);
+            let exact = -70.0 * c;
+            let got = k.scale(x).to_f64();
+            // Only the final rounding to 2⁻¹⁶ remains.
+            assert!(
+                (got - exact).abs() <= 0.5 / 65536.0 + 1e-12,
+                "{c}: {got} vs {exact}"
+            );
+        }
+        assert_eq!(FixedCoef::new(f64::NAN).scale(Fixed::MAX), Fixed::ZERO);
+        assert_eq!(FixedCoef::new(f64::INFINITY).scale(Fixed::ONE), Fixed::MAX);
+        assert_eq!(FixedCoef::new(-1e300).scale(Fixed::ONE), Fixed::MIN);
+        assert_eq!(FixedCoef::new(1e9).scale(Fixed::MIN), Fixed::MIN);
+        assert_eq!(
+            Coef::<Fixed>::new(0.5) * Fixed::from_f64(3.0),
+            Fixed::from_f64(1.5)
+        );
+        assert_eq!(Coef::<f64>::new(0.04) * -70.0, -70.0 * 0.04);
+    }
+
+    #[test]
+    fn q16_is_exact_in_both_arithmetics() {
+        for q in [-131_070, -1, 0, 1, 65_536, 98_304] {
+            assert_eq!(Fixed::from_q16(q).to_f64(), <f64 as Scalar>::from_q16(q));
+        }
+    }
+
+    #[test]
+    fn clamp_and_extremes() {
+        let lo = Fixed::from_f64(-90.0);
+        let hi = Fixed::from_f64(30.0);
+        assert_eq!(Fixed::MIN.clamp_to(lo, hi), lo);
+        assert_eq!(Fixed::MAX.clamp_to(lo, hi), hi);
+        assert_eq!(f64::NAN.clamp_to(-1.0, 1.0), -1.0);
+        assert_eq!(2.0f64.max_of(3.0), 3.0);
+        assert_eq!(2.0f64.min_of(3.0), 2.0);
+    }
+}

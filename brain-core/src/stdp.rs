@@ -1,0 +1,236 @@
+//! Pair-based STDP with traces, and the periodic weight decay (MODEL.md §4).
+//!
+//! ```text
+//! pre trace  p_i ← p_i exp(−1/τ₊) + 1 on a spike of i
+//! post trace q_j ← q_j exp(−1/τ₋) + 1 on a spike of j
+//! on a spike of j (post):  w_ij ← w_ij + A₊ p_i
+//! on a spike of i (pre):   w_ij ← w_ij − A₋ q_j
+//! clip w_ij to [0, w_max]
+//! every `decay_period` steps: w_ij ← w_ij · (1 − decay)
+//! ```
+//! Within one network step the traces decay first, the weights change with the decayed
+//! traces, and only then are this step's spikes added to the traces: simultaneous pre and
+//! post spikes (Δt = 0) change nothing.
+
+use crate::scalar::{Coef, Scalar};
+
+/// STDP and decay parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StdpConfig {
+    /// Potentiation amplitude A₊ [R: 0.8, see docs/decisions/0003].
+    pub a_plus: f64,
+    /// Depression amplitude A₋ [R: 0.2].
+    pub a_minus: f64,
+    /// Pre-trace time constant τ₊ in network steps [R: 20].
+    pub tau_plus: f64,
+    /// Post-trace time constant τ₋ in network steps [R: 20].
+    pub tau_minus: f64,
+    /// Upper weight bound [R: 20].
+    pub w_max: f64,
+    /// Initial plastic weight [P: 0.05].
+    pub w_init: f64,
+    /// Fraction of its value a plastic weight loses every `decay_period` steps [P: 1 %].
+    pub decay: f64,
+    /// Network steps between two decays [P: 100].
+    pub decay_period: u32,
+}
+
+impl Default for StdpConfig {
+    fn default() -> Self {
+        StdpConfig {
+            a_plus: 0.8,
+            a_minus: 0.2,
+            tau_plus: 20.0,
+            tau_minus: 20.0,
+            w_max: 20.0,
+            w_init: 0.05,
+            decay: 0.01,
+            decay_period: 100,
+        }
+    }
+}
+
+/// [`StdpConfig`] converted into the working arithmetic.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StdpParams<S: Scalar> {
+    a_plus: Coef<S>,
+    a_minus: Coef<S>,
+    pre_decay: Coef<S>,
+    post_decay: Coef<S>,
+    w_max: S,
+    w_init: S,
+    keep: Coef<S>,
+    decay_period: u32,
+}
+
+impl<S: Scalar> StdpParams<S> {
+    /// Converts the configuration (trace decays `exp(−1/τ)` are computed here, once).
+    pub fn new(cfg: &StdpConfig) -> Self {
+        let trace_decay = |tau: f64| {
+            if tau > 0.0 {
+                libm::exp(-1.0 / tau)
+            } else {
+                0.0
+            }
+        };
+        StdpParams {
+            a_plus: Coef::new(cfg.a_plus),
+            a_minus: Coef::new(cfg.a_minus),
+            pre_decay: Coef::new(trace_decay(cfg.tau_plus)),
+            post_decay: Coef::new(trace_decay(cfg.tau_minus)),
+            w_max: S::from_f64(cfg.w_max.max(0.0)),
+            w_init: S::from_f64(cfg.w_init),
+            keep: Coef::new(1.0 - cfg.decay),
+            decay_period: cfg.decay_period,
+        }
+    }
+}
+
+/// A fully connected bank of plastic synapses from `PRE` neurons to `POST` neurons, with
+/// their STDP traces. Weight `w[i][j]` is from presynaptic `i` to postsynaptic `j`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlasticSynapses<S: Scalar, const PRE: usize, const POST: usize> {
+    w: [[S; POST]; PRE],
+    pre_trace: [S; PRE],
+    post_trace: [S; POST],
+    steps_since_decay: u32,
+}
+
+impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POST> {
+    /// All weights at `w_init` (clipped to `[0, w_max]`), traces at zero.
+    pub fn new(p: &StdpParams<S>) -> Self {
+        PlasticSynapses {
+            w: [[p.w_init.clamp_to(S::ZERO, p.w_max); POST]; PRE],
+            pre_trace: [S::ZERO; PRE],
+            post_trace: [S::ZERO; POST],
+            steps_since_decay: 0,
+        }
+    }
+
+    /// The weight from presynaptic `pre` to postsynaptic `post`.
+    #[inline]
+    pub fn weight(&self, pre: usize, post: usize) -> S {
+        self.w[pre][post]
+    }
+
+    /// All weights, `[pre][post]`.
+    #[inline]
+    pub fn weights(&self) -> &[[S; POST]; PRE] {
+        &self.w
+    }
+
+    /// Sets one weight (clipped to `[0, w_max]`), e.g. to start from a learned state.
+    pub fn set_weight(&mut self, p: &StdpParams<S>, pre: usize, post: usize, w: S) {
+        if pre < PRE && post < POST {
+            self.w[pre][post] = w.clamp_to(S::ZERO, p.w_max);
+        }
+    }
+
+    /// The total synaptic input `Σ_i w_ij s_i` of postsynaptic neuron `post`.
+    #[inline]
+    pub fn input(&self, post: usize, s: &[S; PRE]) -> S {
+        let mut sum = S::ZERO;
+        for (row, &si) in self.w.iter().zip(s) {
+            sum += row[post] * si;
+        }
+        sum
+    }
+
+    /// One network step of learning, given this step's spikes; applies the periodic decay.
+    pub fn step(&mut self, p: &StdpParams<S>, pre: &[bool; PRE], post: &[bool; POST]) {
+        for t in &mut self.pre_trace {
+            *t = p.pre_decay * *t;
+        }
+        for t in &mut self.post_trace {
+            *t = p.post_decay * *t;
+        }
+        for (i, row) in self.w.iter_mut().enumerate() {
+            for (j, w) in row.iter_mut().enumerate() {
+                let mut next = *w;
+                if post[j] {
+                    next += p.a_plus * self.pre_trace[i];
+                }
+                if pre[i] {
+                    next -= p.a_minus * self.post_trace[j];
+                }
+                *w = next.clamp_to(S::ZERO, p.w_max);
+            }
+        }
+        for (t, &spiked) in self.pre_trace.iter_mut().zip(pre) {
+            if spiked {
+                *t += S::ONE;
+            }
+        }
+        for (t, &spiked) in self.post_trace.iter_mut().zip(post) {
+            if spiked {
+                *t += S::ONE;
+            }
+        }
+        self.steps_since_decay += 1;
+        if p.decay_period > 0 && self.steps_since_decay >= p.decay_period {
+            self.steps_since_decay = 0;
+            for w in self.w.iter_mut().flatten() {
+                *w = p.keep * *w;
+            }
+        }
+    }
+
+    /// Feeds every weight and trace to `f` (for state digests).
+    pub fn for_each_state(&self, mut f: impl FnMut(S)) {
+        self.w.iter().flatten().for_each(|&w| f(w));
+        self.pre_trace.iter().for_each(|&t| f(t));
+        self.post_trace.iter().for_each(|&t| f(t));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scalar::Fixed;
+
+    fn pair<S: Scalar>(pre_first: bool, dt: usize) -> f64 {
+        let p = StdpParams::<S>::new(&StdpConfig {
+            decay_period: 0,
+            ..StdpConfig::default()
+        });
+        let mut syn = PlasticSynapses::<S, 1, 1>::new(&p);
+        let w0 = syn.weight(0, 0).to_f64();
+        for t in 0..=dt {
+            let first = t == 0;
+            let second = t == dt;
+            let (pre, post) = if pre_first {
+                (first, second)
+            } else {
+                (second, first)
+            };
+            syn.step(&p, &[pre], &[post]);
+        }
+        syn.weight(0, 0).to_f64() - w0
+    }
+
+    #[test]
+    fn causal_pair_potentiates_acausal_depresses() {
+        for dt in [1usize, 5, 20] {
+            let expected = StdpConfig::default().a_plus * libm::exp(-(dt as f64) / 20.0);
+            let up = pair::<f64>(true, dt);
+            assert!((up - expected).abs() < 1e-12, "dt {dt}: {up}");
+            let up_fx = pair::<Fixed>(true, dt);
+            assert!((up_fx - expected).abs() < 1e-3, "dt {dt}: {up_fx}");
+            // Depression is clipped at 0 from w_init = 0.05: A₋ e^{−dt/20} = 0.2 e^{−dt/20} > 0.05
+            // for dt ≤ 20.
+            assert!((pair::<f64>(false, dt) + 0.05).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn decay_is_one_percent_per_period() {
+        let p = StdpParams::<f64>::new(&StdpConfig::default());
+        let mut syn = PlasticSynapses::<f64, 2, 2>::new(&p);
+        syn.set_weight(&p, 1, 0, 10.0);
+        for _ in 0..300 {
+            syn.step(&p, &[false; 2], &[false; 2]);
+        }
+        assert!((syn.weight(1, 0) - 10.0 * 0.99f64.powi(3)).abs() < 1e-12);
+        assert!((syn.weight(0, 1) - 0.05 * 0.99f64.powi(3)).abs() < 1e-12);
+    }
+}

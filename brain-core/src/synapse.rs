@@ -1,0 +1,97 @@
+//! Alpha synapse (MODEL.md §3): two state variables per presynaptic neuron.
+//!
+//! ```text
+//! x ← x (1 − 1/τ_s) + (1 if the presynaptic neuron spiked this step)
+//! s ← s + (e x − s) / τ_s          (a single spike peaks at s ≈ 1, about τ_s steps later)
+//! I_j = I_ext_j + Σ_i w_ij s_i
+//! ```
+//! `x` is updated first, so a spike enters `s` in the step it happens.
+
+use crate::scalar::{Coef, Scalar};
+
+/// Synapse parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SynapseConfig {
+    /// Time constant τ_s in network steps [P: 800 ms at 20 ms per step = 40 steps].
+    pub tau: f64,
+}
+
+impl Default for SynapseConfig {
+    fn default() -> Self {
+        SynapseConfig { tau: 40.0 }
+    }
+}
+
+/// [`SynapseConfig`] converted into the working arithmetic.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SynapseParams<S: Scalar> {
+    /// `1 − 1/τ_s`.
+    x_decay: Coef<S>,
+    /// `1/τ_s`.
+    inv_tau: Coef<S>,
+    /// Euler's number, which makes a single spike peak at 1.
+    e: Coef<S>,
+}
+
+impl<S: Scalar> SynapseParams<S> {
+    /// Converts the configuration; τ_s below 1 step is treated as 1.
+    pub fn new(cfg: &SynapseConfig) -> Self {
+        let tau = if cfg.tau >= 1.0 { cfg.tau } else { 1.0 };
+        SynapseParams {
+            x_decay: Coef::new(1.0 - 1.0 / tau),
+            inv_tau: Coef::new(1.0 / tau),
+            e: Coef::new(core::f64::consts::E),
+        }
+    }
+}
+
+/// The alpha-function state of one presynaptic neuron's output.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AlphaSynapse<S> {
+    /// Rise variable `x`.
+    pub x: S,
+    /// Synaptic activation `s`, the factor of every weight from this neuron.
+    pub s: S,
+}
+
+impl<S: Scalar> AlphaSynapse<S> {
+    /// Advances one network step, given whether the presynaptic neuron spiked.
+    #[inline]
+    pub fn step(&mut self, p: &SynapseParams<S>, spiked: bool) {
+        self.x = p.x_decay * self.x;
+        if spiked {
+            self.x += S::ONE;
+        }
+        self.s += p.inv_tau * (p.e * self.x - self.s);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scalar::Fixed;
+
+    fn single_spike_response<S: Scalar>() -> (usize, f64) {
+        let p = SynapseParams::<S>::new(&SynapseConfig::default());
+        let mut syn = AlphaSynapse::<S>::default();
+        let mut best = (0, 0.0);
+        for t in 0..400 {
+            syn.step(&p, t == 0);
+            if syn.s.to_f64() > best.1 {
+                best = (t, syn.s.to_f64());
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn single_spike_peaks_near_one_after_tau() {
+        for (t, peak) in [
+            single_spike_response::<f64>(),
+            single_spike_response::<Fixed>(),
+        ] {
+            assert!((38..=41).contains(&t), "peak at step {t}");
+            assert!((peak - 1.0).abs() < 0.02, "peak {peak}");
+        }
+    }
+}
