@@ -40,7 +40,7 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 pub use bsn::{Bsn, BsnConfig, BsnOutput};
 pub use eval::{BehaviorEvaluation, EvalConfig, Verdict};
-pub use mb::{MbConfig, MbInput, MbNeuron, MbOutput, MushroomBody, Reaction};
+pub use mb::{LtpGate, MbConfig, MbInput, MbNeuron, MbOutput, MushroomBody, Reaction};
 pub use neuron::{Izhikevich, NeuronConfig, NeuronParams};
 pub use observer::Observer;
 pub use scalar::{Fixed, Scalar};

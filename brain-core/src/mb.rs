@@ -8,6 +8,12 @@
 //!   Punishment → Approach −3, Reward → Escape −3, Escape ↔ Approach −3.
 //! - Plastic synapses [P]: every odor → Escape and → Approach, from 0.05, under STDP
 //!   ([`crate::stdp`]) with the 1 % decay every 100 network steps.
+//! - Reinforcement [R]: by default potentiation of the synapses onto Escape needs the
+//!   punishment pathway active, and onto Approach the reward pathway ([`LtpGate`]), as
+//!   dopaminergic neurons gate plasticity in the fly's mushroom body; depression and the decay
+//!   are never gated. Without the gate an odor that alone drives a pre-motor neuron keeps
+//!   potentiating itself, and whichever valence an ambiguous odor met first wins for good
+//!   (docs/decisions/0003-stdp-calibration.md).
 //!
 //! [`MushroomBody::robot_step`] runs one robot step (100 network steps, [P]) with the sensor
 //! levels held, and reads out the pre-motor spike counts: the larger count, if it reaches
@@ -46,6 +52,8 @@ pub struct MbConfig {
     pub steps_per_robot_step: u32,
     /// Fewest pre-motor spikes in a robot step that propose a reaction [R: 1].
     pub min_spikes: u16,
+    /// Third factor of the odor synapses' potentiation [R: reinforcement-gated].
+    pub ltp_gate: LtpGate,
 }
 
 impl Default for MbConfig {
@@ -59,7 +67,27 @@ impl Default for MbConfig {
             w_inhibitory: -3.0,
             steps_per_robot_step: 100,
             min_spikes: 1,
+            ltp_gate: LtpGate::default(),
         }
+    }
+}
+
+/// Which postsynaptic activity may potentiate the plastic synapses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LtpGate {
+    /// Plain pair-based STDP: every post spike potentiates.
+    Always,
+    /// Potentiation onto Escape needs the punishment neuron's synaptic activation above
+    /// `threshold`, onto Approach the reward neuron's [R: default, threshold 0.1].
+    Reinforcement {
+        /// Synaptic activation (`s`, a single spike peaks at 1) that opens the gate.
+        threshold: f64,
+    },
+}
+
+impl Default for LtpGate {
+    fn default() -> Self {
+        LtpGate::Reinforcement { threshold: 0.1 }
     }
 }
 
@@ -152,6 +180,8 @@ pub struct MushroomBody<S: Scalar, const O: usize = PAPER_ODORS> {
     w_inhibitory: Coef<S>,
     steps_per_robot_step: u32,
     min_spikes: u16,
+    /// `None`: always open; `Some(θ)`: open while the reinforcing pathway's `s` exceeds θ.
+    ltp_threshold: Option<S>,
 
     odor: [Izhikevich<S>; O],
     punishment: Izhikevich<S>,
@@ -188,6 +218,10 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
             w_inhibitory: Coef::new(cfg.w_inhibitory),
             steps_per_robot_step: cfg.steps_per_robot_step,
             min_spikes: cfg.min_spikes,
+            ltp_threshold: match cfg.ltp_gate {
+                LtpGate::Always => None,
+                LtpGate::Reinforcement { threshold } => Some(S::from_f64(threshold)),
+            },
             odor: [rest; O],
             punishment: rest,
             reward: rest,
@@ -221,13 +255,13 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         for _ in 0..self.steps_per_robot_step {
             self.network_step(&odor_current, punishment_current, reward_current);
             for (count, &spiked) in out.odor_spikes.iter_mut().zip(&self.odor_spiked) {
-                *count += u16::from(spiked);
+                *count = count.saturating_add(u16::from(spiked));
             }
             let [p, r, e, a] = self.other_spiked.map(u16::from);
-            out.punishment_spikes += p;
-            out.reward_spikes += r;
-            out.escape_spikes += e;
-            out.approach_spikes += a;
+            out.punishment_spikes = out.punishment_spikes.saturating_add(p);
+            out.reward_spikes = out.reward_spikes.saturating_add(r);
+            out.escape_spikes = out.escape_spikes.saturating_add(e);
+            out.approach_spikes = out.approach_spikes.saturating_add(a);
             observer.mb_step(self);
         }
         out.reaction = self.read_out(out.escape_spikes, out.approach_spikes);
@@ -278,8 +312,12 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         self.escape_syn.step(sp, esc);
         self.approach_syn.step(sp, app);
 
+        let ltp_open = match self.ltp_threshold {
+            None => [true; 2],
+            Some(theta) => [self.punishment_syn.s > theta, self.reward_syn.s > theta],
+        };
         self.plastic
-            .step(&self.stdp, &self.odor_spiked, &[esc, app]);
+            .step(&self.stdp, &self.odor_spiked, &[esc, app], &ltp_open);
         self.network_steps = self.network_steps.wrapping_add(1);
     }
 

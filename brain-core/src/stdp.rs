@@ -11,6 +11,10 @@
 //! Within one network step the traces decay first, the weights change with the decayed
 //! traces, and only then are this step's spikes added to the traces: simultaneous pre and
 //! post spikes (Δt = 0) change nothing.
+//!
+//! Potentiation can be *gated* per postsynaptic neuron (a third factor): the caller says, each
+//! step, which postsynaptic neurons may potentiate; depression is never gated. The mushroom
+//! bodies use this for dopamine-like reinforcement (see [`crate::mb::LtpGate`]).
 
 use crate::scalar::{Coef, Scalar};
 
@@ -136,8 +140,15 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         sum
     }
 
-    /// One network step of learning, given this step's spikes; applies the periodic decay.
-    pub fn step(&mut self, p: &StdpParams<S>, pre: &[bool; PRE], post: &[bool; POST]) {
+    /// One network step of learning, given this step's spikes and which postsynaptic neurons
+    /// may potentiate (`ltp_open`); applies the periodic decay.
+    pub fn step(
+        &mut self,
+        p: &StdpParams<S>,
+        pre: &[bool; PRE],
+        post: &[bool; POST],
+        ltp_open: &[bool; POST],
+    ) {
         for t in &mut self.pre_trace {
             *t = p.pre_decay * *t;
         }
@@ -147,7 +158,7 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         for (i, row) in self.w.iter_mut().enumerate() {
             for (j, w) in row.iter_mut().enumerate() {
                 let mut next = *w;
-                if post[j] {
+                if post[j] && ltp_open[j] {
                     next += p.a_plus * self.pre_trace[i];
                 }
                 if pre[i] {
@@ -166,11 +177,14 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
                 *t += S::ONE;
             }
         }
+        if p.decay_period == 0 {
+            return;
+        }
         self.steps_since_decay += 1;
-        if p.decay_period > 0 && self.steps_since_decay >= p.decay_period {
+        if self.steps_since_decay >= p.decay_period {
             self.steps_since_decay = 0;
             for w in self.w.iter_mut().flatten() {
-                *w = p.keep * *w;
+                *w = (p.keep * *w).clamp_to(S::ZERO, p.w_max);
             }
         }
     }
@@ -203,7 +217,7 @@ mod tests {
             } else {
                 (second, first)
             };
-            syn.step(&p, &[pre], &[post]);
+            syn.step(&p, &[pre], &[post], &[true]);
         }
         syn.weight(0, 0).to_f64() - w0
     }
@@ -223,12 +237,27 @@ mod tests {
     }
 
     #[test]
+    fn closed_gate_blocks_potentiation_only() {
+        let p = StdpParams::<f64>::new(&StdpConfig::default());
+        let mut syn = PlasticSynapses::<f64, 1, 2>::new(&p);
+        syn.set_weight(&p, 0, 1, 1.0);
+        // pre, then post on both: only the open column potentiates.
+        syn.step(&p, &[true], &[false; 2], &[false, true]);
+        syn.step(&p, &[false], &[true; 2], &[false, true]);
+        assert_eq!(syn.weight(0, 0), 0.05);
+        assert!(syn.weight(0, 1) > 1.5);
+        // post, then pre: depression acts whatever the gate says.
+        syn.step(&p, &[true], &[false; 2], &[false; 2]);
+        assert!(syn.weight(0, 0) < 0.05);
+    }
+
+    #[test]
     fn decay_is_one_percent_per_period() {
         let p = StdpParams::<f64>::new(&StdpConfig::default());
         let mut syn = PlasticSynapses::<f64, 2, 2>::new(&p);
         syn.set_weight(&p, 1, 0, 10.0);
         for _ in 0..300 {
-            syn.step(&p, &[false; 2], &[false; 2]);
+            syn.step(&p, &[false; 2], &[false; 2], &[true; 2]);
         }
         assert!((syn.weight(1, 0) - 10.0 * 0.99f64.powi(3)).abs() < 1e-12);
         assert!((syn.weight(0, 1) - 0.05 * 0.99f64.powi(3)).abs() < 1e-12);
