@@ -5,7 +5,7 @@
 //! over its arithmetic: [`Fixed`] (16.16 fixed point, the product) or `f64` (the reference).
 //! The same code runs on a Cortex-M coprocessor and inside the host simulator.
 //!
-//! Equations and default parameters follow `MODEL.md` (section numbers are cited in each
+//! Equations and default parameters follow `docs/MODEL.md` (section numbers are cited in each
 //! module); every parameter lives in a config struct tagged **[P]** (given by the paper) or
 //! **[R]** (reconstructed).
 //!
