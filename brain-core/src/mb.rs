@@ -114,6 +114,7 @@ impl<S: Scalar, const O: usize> Default for MbInput<S, O> {
 
 /// What the pre-motor layer proposes for this robot step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Reaction {
     /// Neither pre-motor neuron won.
     #[default]

@@ -44,6 +44,12 @@ impl NoiseSource {
         sum as i32 - IRWIN_HALL_MEAN
     }
 
+    /// The next 32 uniformly distributed bits.
+    #[inline]
+    pub fn next_u32(&mut self) -> u32 {
+        self.rng.next_u32()
+    }
+
     /// The next deviate times `scale`, where `scale` comes from [`NoiseSource::scale`].
     #[inline]
     pub fn sample<S: Scalar>(&mut self, scale: Coef<S>) -> S {

@@ -30,6 +30,25 @@ use core::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
 use fixed::types::I16F16;
 
+use crate::trig::{self, BinAngle};
+
+/// 2³², the full turn of a [`BinAngle`], as a float.
+const TURN: f64 = 4_294_967_296.0;
+
+/// A [`BinAngle`] in radians.
+#[inline]
+fn bin_to_rad(a: BinAngle) -> f64 {
+    a as f64 * (core::f64::consts::TAU / TURN)
+}
+
+/// Radians (any value) as a [`BinAngle`], rounded to nearest and wrapped.
+#[inline]
+fn rad_to_bin(rad: f64) -> BinAngle {
+    let turns = rad / core::f64::consts::TAU;
+    let frac = turns - libm::floor(turns);
+    (libm::round(frac * TURN) as u64) as u32
+}
+
 /// Number of fractional bits of the fixed-point format, and the scale of [`Scalar::from_q16`].
 pub const FRAC_BITS: u32 = 16;
 
@@ -76,6 +95,14 @@ pub trait Scalar:
     fn mul_coef(self, c: Self::CoefRepr) -> Self;
     /// The parameter's value in this arithmetic (rounded to nearest).
     fn coef_value(c: Self::CoefRepr) -> Self;
+
+    /// The value as `q · 2⁻¹⁶`, rounded to nearest and saturated (for telemetry).
+    fn to_q16(self) -> i32;
+    /// The cartesian form `(len cos a, len sin a)` of a polar vector, each product rounded
+    /// once (fixed point multiplies by the 30-bit sine and cosine).
+    fn from_polar(len: Self, a: BinAngle) -> (Self, Self);
+    /// The polar form of `(x, y)`: its angle `atan2(y, x)` and its length.
+    fn polar(x: Self, y: Self) -> (BinAngle, Self);
 
     /// The larger of two values.
     #[inline]
@@ -298,6 +325,28 @@ impl Scalar for Fixed {
         self.to_bits() as u32 as u64
     }
 
+    #[inline]
+    fn to_q16(self) -> i32 {
+        self.to_bits()
+    }
+
+    fn from_polar(len: Self, a: BinAngle) -> (Self, Self) {
+        let (s, c) = trig::sin_cos_q30(a);
+        // Q16 × Q30 → Q16, rounded to nearest: |product| ≤ 2⁶¹, no overflow.
+        let mul = |v: i32| {
+            let wide = len.to_bits() as i64 * v as i64;
+            Fixed::from_bits(saturate_bits((wide + (1 << 29)) >> 30))
+        };
+        (mul(c), mul(s))
+    }
+
+    fn polar(x: Self, y: Self) -> (BinAngle, Self) {
+        // Q16 → Q24 for guard bits (|bits| < 2³¹, so |x| < 2³⁹, inside trig's 2⁴⁰).
+        let (angle, mag) = trig::atan2_hypot((x.to_bits() as i64) << 8, (y.to_bits() as i64) << 8);
+        let q16 = (mag + 128) >> 8;
+        (angle, Fixed::from_bits(q16.min(i32::MAX as u64) as i32))
+    }
+
     type CoefRepr = FixedCoef;
 
     #[inline]
@@ -339,6 +388,23 @@ impl Scalar for f64 {
     #[inline]
     fn to_bits_u64(self) -> u64 {
         self.to_bits()
+    }
+
+    fn to_q16(self) -> i32 {
+        // `as` saturates and maps NaN to 0.
+        libm::round(self * (1u32 << FRAC_BITS) as f64) as i32
+    }
+
+    fn from_polar(len: Self, a: BinAngle) -> (Self, Self) {
+        let rad = bin_to_rad(a);
+        (len * libm::cos(rad), len * libm::sin(rad))
+    }
+
+    fn polar(x: Self, y: Self) -> (BinAngle, Self) {
+        if x == 0.0 && y == 0.0 {
+            return (0, 0.0);
+        }
+        (rad_to_bin(libm::atan2(y, x)), libm::hypot(x, y))
     }
 
     type CoefRepr = f64;
@@ -385,6 +451,20 @@ impl Scalar for f32 {
     #[inline]
     fn to_bits_u64(self) -> u64 {
         self.to_bits() as u64
+    }
+
+    fn to_q16(self) -> i32 {
+        (self as f64).to_q16()
+    }
+
+    fn from_polar(len: Self, a: BinAngle) -> (Self, Self) {
+        let (x, y) = <f64 as Scalar>::from_polar(len as f64, a);
+        (x as f32, y as f32)
+    }
+
+    fn polar(x: Self, y: Self) -> (BinAngle, Self) {
+        let (a, r) = <f64 as Scalar>::polar(x as f64, y as f64);
+        (a, r as f32)
     }
 
     type CoefRepr = f32;
@@ -477,6 +557,27 @@ mod tests {
             Fixed::from_f64(1.5)
         );
         assert_eq!(Coef::<f64>::new(0.04) * -70.0, -70.0 * 0.04);
+    }
+
+    #[test]
+    fn geometry_agrees_across_arithmetics() {
+        for deg in [0u32, 30, 90, 135, 180, 225, 270, 359] {
+            let a = (deg as u64 * (1u64 << 32) / 360) as u32;
+            let (cf, sf) = <f64 as Scalar>::from_polar(1.0, a);
+            let (cx, sx) = Fixed::from_polar(Fixed::ONE, a);
+            assert!((sx.to_f64() - sf).abs() < 8e-6 && (cx.to_f64() - cf).abs() < 8e-6);
+            let (ax, rx) = Fixed::polar(Fixed::from_f64(3.0 * cf), Fixed::from_f64(3.0 * sf));
+            let (af, rf) = <f64 as Scalar>::polar(3.0 * cf, 3.0 * sf);
+            assert!((rx.to_f64() - 3.0).abs() < 1e-4 && (rf - 3.0).abs() < 1e-12);
+            let da = (ax.wrapping_sub(a) as i32).unsigned_abs();
+            let df = (af.wrapping_sub(a) as i32).unsigned_abs();
+            assert!(da < 50_000 && df < 4, "{deg}: {da} {df}");
+        }
+        assert_eq!(<f64 as Scalar>::polar(0.0, 0.0), (0, 0.0));
+        assert_eq!(Fixed::polar(Fixed::ZERO, Fixed::ZERO), (0, Fixed::ZERO));
+        assert_eq!(f64::NAN.to_q16(), 0);
+        assert_eq!(1e12f64.to_q16(), i32::MAX);
+        assert_eq!((-1.5f64).to_q16(), -98_304);
     }
 
     #[test]

@@ -1,0 +1,218 @@
+//! Behaviors (MODEL.md §12): how each behavior turns into a [`MotorCommand`].
+//!
+//! - **Initial escape reaction**: a random run away from home for the first robot steps.
+//! - **Exploration** ("rover", increase of the mean free path): straight runs with random
+//!   turns between them, each run `run_increment` longer than the last up to `run_max`
+//!   (`L_{k+1} = min(L_k + dL, L_max)`), reset to the first length on an encounter.
+//! - **Approach**: turn towards the attractive object, drive up to `approach_stop` from it.
+//! - **Escape** (MB or FB): turn away — from the object's bearing when the FB knows it, by
+//!   180° ± a random quarter otherwise — and run for `escape_steps` robot steps.
+//! - **Homing**: head for `ν + 180°`, drive `min(step, r)`; stop inside the home radius.
+//! - **Obstacle avoidance**: a bumper or stall backs the robot off; a sonar echo closer than
+//!   `avoid` ahead turns it towards the freer side; every drive stops `clearance` short of the
+//!   nearest echo in its direction.
+//!
+//! Priorities [R]: obstacle avoidance > escape (MB or FB) > the BSN's behavior (approach is
+//! part of exploration).
+
+use crate::io::{MotorCommand, SONARS};
+use crate::trig;
+
+/// Binary angle of 1°, rounded (65536 / 360).
+pub const DEGREE: i32 = 182;
+
+/// Directions of the P3-AT sonars (ARIA's `p3at.p`), degrees, index = transducer.
+pub const SONAR_DIRECTION_DEG: [i16; SONARS] = [
+    90, 50, 30, 10, -10, -30, -50, -90, -90, -130, -150, -170, 170, 150, 130, 90,
+];
+
+/// What a drive of the behavior repertoire does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum BehaviorKind {
+    /// Rover exploration (with approach of attractive objects).
+    Explore,
+    /// Return home.
+    Homing,
+    /// Stand still (for hypothetical drives, as in the paper's BSN test).
+    Rest,
+}
+
+/// Exploration parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ExploreConfig {
+    /// Length of the first run, mm [R: 1000].
+    pub first_run_mm: u16,
+    /// Growth of the run length per run, mm [R: 500].
+    pub run_increment_mm: u16,
+    /// Longest run, mm [R: 6000].
+    pub run_max_mm: u16,
+    /// Largest turn between two runs, binary angle [R: 120°].
+    pub turn_max: u16,
+}
+
+impl Default for ExploreConfig {
+    fn default() -> Self {
+        ExploreConfig {
+            first_run_mm: 1000,
+            run_increment_mm: 500,
+            run_max_mm: 6000,
+            turn_max: (120 * DEGREE) as u16,
+        }
+    }
+}
+
+/// Motion parameters of all behaviors. Speeds respect the P3-AT's 0.6 m/s.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MotionConfig {
+    /// Longest drive in one robot step, mm [R: 1000].
+    pub step_max_mm: u16,
+    /// Cruising speed, mm/s [R: 400].
+    pub speed_mm_s: u16,
+    /// Escape speed, mm/s [R: 600, the P3-AT's top speed].
+    pub escape_speed_mm_s: u16,
+    /// Robot steps of the initial escape reaction [R: 3].
+    pub initial_escape_steps: u8,
+    /// Exploration.
+    pub explore: ExploreConfig,
+    /// Robot steps an escape lasts [R: 2].
+    pub escape_steps: u8,
+    /// An approach ends this far from the object, mm [R: 800].
+    pub approach_stop_mm: u16,
+    /// Robot steps before an object reached is approached again [R: 40].
+    pub revisit_after: u16,
+    /// Homing ends within this distance of home, mm [R: 500].
+    pub home_radius_mm: u16,
+    /// A front echo closer than this makes the robot avoid, mm [R: 600].
+    pub avoid_mm: u16,
+    /// Every drive stops this short of the nearest echo in its direction, mm [R: 400].
+    pub clearance_mm: u16,
+    /// Turn of one avoidance step, binary angle [R: 60°].
+    pub avoid_turn: u16,
+    /// Half-width of the corridor a drive sweeps, mm [R: 320; the P3-AT is 505 mm wide].
+    pub corridor_half_width_mm: u16,
+    /// Back-off distance after a bump or stall, mm [R: 300].
+    pub back_off_mm: u16,
+}
+
+impl Default for MotionConfig {
+    fn default() -> Self {
+        MotionConfig {
+            step_max_mm: 1000,
+            speed_mm_s: 400,
+            escape_speed_mm_s: 600,
+            initial_escape_steps: 3,
+            explore: ExploreConfig::default(),
+            escape_steps: 2,
+            approach_stop_mm: 800,
+            revisit_after: 40,
+            home_radius_mm: 500,
+            avoid_mm: 600,
+            clearance_mm: 400,
+            avoid_turn: (60 * DEGREE) as u16,
+            corridor_half_width_mm: 320,
+            back_off_mm: 300,
+        }
+    }
+}
+
+/// The sonar ring's view of the space around the robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SonarView<'a> {
+    ranges: &'a [u16; SONARS],
+}
+
+impl<'a> SonarView<'a> {
+    /// Reads a frame's sonar ranges.
+    pub fn new(ranges: &'a [u16; SONARS]) -> Self {
+        SonarView { ranges }
+    }
+
+    /// How far the robot can drive in direction `dir` (binary angle, robot frame) before an
+    /// echo enters the corridor of half-width `half_width_mm` it sweeps: the least
+    /// along-track distance `d cos Δ` of the echoes with `|Δ| < 90°` and cross-track distance
+    /// `d |sin Δ|` inside the corridor (Δ = the transducer's direction − `dir`). Transducer
+    /// offsets from the robot's centre are neglected.
+    pub fn free_distance(&self, dir: i16, half_width_mm: u16) -> u16 {
+        let mut free = u16::MAX;
+        for (&deg, &range) in SONAR_DIRECTION_DEG.iter().zip(self.ranges) {
+            let sonar = (deg as i32 * 65536 / 360) as i16;
+            let delta = (sonar.wrapping_sub(dir) as i32 as u32) << 16;
+            let (sin, cos) = trig::sin_cos_q30(delta);
+            if cos <= 0 {
+                continue;
+            }
+            let across = (range as i64 * (sin as i64).abs()) >> 30;
+            if across < half_width_mm as i64 {
+                let along = ((range as i64 * cos as i64) >> 30) as u16;
+                free = free.min(along);
+            }
+        }
+        free
+    }
+
+    /// Whether the left side (transducers 0–3) is freer than the right (4–7).
+    pub fn left_is_freer(&self) -> bool {
+        let left = self.ranges[0..4].iter().copied().min().unwrap_or(u16::MAX);
+        let right = self.ranges[4..8].iter().copied().min().unwrap_or(u16::MAX);
+        left >= right
+    }
+}
+
+/// The direction a command drives in, robot frame, binary angle (after its turn; reversed
+/// for a backward drive).
+pub fn drive_direction(cmd: &MotorCommand) -> i16 {
+    if cmd.forward_mm < 0 {
+        cmd.turn.wrapping_add(i16::MIN)
+    } else {
+        cmd.turn
+    }
+}
+
+/// Limits a command's drive so it stops `clearance` short of the nearest echo in the corridor
+/// it will sweep.
+pub fn clip_to_clearance(
+    cmd: &mut MotorCommand,
+    sonar: &SonarView<'_>,
+    half_width_mm: u16,
+    clearance_mm: u16,
+) {
+    let free = sonar.free_distance(drive_direction(cmd), half_width_mm) as i32;
+    let limit = (free - clearance_mm as i32).clamp(0, i16::MAX as i32) as i16;
+    if cmd.forward_mm > limit {
+        cmd.forward_mm = limit;
+    } else if cmd.forward_mm < -limit {
+        cmd.forward_mm = -limit;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sonar_geometry() {
+        let mut r = [5000u16; SONARS];
+        r[3] = 700; // +10°: 689 mm ahead, 122 mm to the left
+        r[12] = 900; // 170°: behind
+        r[1] = 600; // +50°: 460 mm to the left, outside a 320 mm corridor
+        let s = SonarView::new(&r);
+        assert_eq!(s.free_distance(0, 320), 689);
+        assert_eq!(s.free_distance(i16::MIN, 320), 886);
+        // Turned 50° left, the +50° echo is straight ahead.
+        assert_eq!(s.free_distance((50 * DEGREE) as i16, 320), 599);
+        assert!(!s.left_is_freer());
+        let mut cmd = MotorCommand {
+            forward_mm: 1000,
+            ..MotorCommand::default()
+        };
+        clip_to_clearance(&mut cmd, &s, 320, 400);
+        assert_eq!(cmd.forward_mm, 289);
+        let mut back = MotorCommand {
+            turn: 0,
+            forward_mm: -1000,
+            ..MotorCommand::default()
+        };
+        clip_to_clearance(&mut back, &s, 320, 400);
+        assert_eq!(back.forward_mm, -486);
+    }
+}

@@ -1,0 +1,699 @@
+//! The whole brain of the paper's Fig. 1: one robot step in, one motor command out.
+//!
+//! [`Brain::step`] runs, in this order:
+//! 1. the ellipsoid body integrates the odometry increment (§11);
+//! 2. the behavior evaluation judges the previous robot step's behavior and biases its WTA
+//!    neuron (§7); the drives are read (§8);
+//! 3. the mushroom bodies run 100 network steps on the odor, punishment and reward levels
+//!    (§5); the Behavior Selection Network runs 100 network steps on the drives (§6);
+//! 4. the protocerebral bridge classifies what the camera sees (§9), the fan-shaped body
+//!    learns from it (§10), a target seen close up is recognised and stored by the ellipsoid
+//!    body;
+//! 5. the behavior is chosen by priority (§12) and parameterised into a [`MotorCommand`];
+//! 6. the [`Telemetry`] summarises the step, with a digest of the complete brain state.
+
+use heapless::Vec;
+
+use crate::behavior::{BehaviorKind, MotionConfig, SonarView, clip_to_clearance, drive_direction};
+use crate::bsn::{Bsn, BsnConfig};
+use crate::digest::Digest;
+use crate::eb::{EB_TARGETS, EllipsoidBody, TargetReport, widen};
+use crate::eval::{BehaviorEvaluation, EvalConfig, Verdict};
+use crate::fb::{FB_OBJECTS, FB_VALUES, FanShapedBody, FbConfig};
+use crate::io::{
+    Behavior, FEATURES, MAX_DETECTIONS, MotorCommand, ODORS, Reason, SensorFrame, VisualFeatures,
+    contact,
+};
+use crate::mb::{APPROACH, ESCAPE, MbConfig, MbInput, MbOutput, MushroomBody, Reaction};
+use crate::noise::NoiseSource;
+use crate::objects;
+use crate::observer::Observer;
+use crate::pb::{PbConfig, PbOutput, ProtocerebralBridge, Sighting};
+use crate::scalar::Scalar;
+
+/// The most behaviors (and drives) a brain has; the telemetry is sized for it.
+pub const MAX_BEHAVIORS: usize = 4;
+
+/// Where a drive's level comes from (MODEL.md §8).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DriveSource {
+    /// A constant level in [0, 1] (curiosity [R: 0.7]; the hypothetical drives of the BSN
+    /// test).
+    Constant(f64),
+    /// Sleep: `1 − battery`, from the virtual battery sensor [P].
+    Sleep,
+}
+
+/// The targets the robot knows a priori (the rescue run's blue T and blue inverted T).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetConfig {
+    /// Feature templates; a sighting within the fan-shaped body's tolerances matches.
+    pub templates: Vec<VisualFeatures, EB_TARGETS>,
+}
+
+/// Everything a brain is made of. See the presets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BrainConfig<const N: usize> {
+    /// Mushroom bodies.
+    pub mb: MbConfig,
+    /// Behavior Selection Network (drive `i` → behavior `i` of `behaviors`).
+    pub bsn: BsnConfig<N>,
+    /// Behavior evaluation.
+    pub eval: EvalConfig<N>,
+    /// Protocerebral bridge.
+    pub pb: PbConfig,
+    /// Fan-shaped body.
+    pub fb: FbConfig,
+    /// Known targets.
+    pub targets: TargetConfig,
+    /// The drives.
+    pub drives: [DriveSource; N],
+    /// The behavior each BSN output stands for.
+    pub behaviors: [BehaviorKind; N],
+    /// Motion parameters of the behaviors.
+    pub motion: MotionConfig,
+}
+
+impl BrainConfig<2> {
+    /// The rescue robot of §V: two drives (curiosity, sleep) for two behaviors (exploration,
+    /// homing), visual range 2.5 m, the blue T and blue inverted T as targets.
+    pub fn rescue() -> Self {
+        let mut templates = Vec::new();
+        // Capacity 4 ≥ 2: cannot fail.
+        let _ = templates.push(objects::BLUE_T);
+        let _ = templates.push(objects::BLUE_INVERTED_T);
+        BrainConfig {
+            pb: PbConfig {
+                range_mm: 2500,
+                ..PbConfig::default()
+            },
+            targets: TargetConfig { templates },
+            ..Self::explorer()
+        }
+    }
+
+    /// The olfactory test of §IV.A (Table I): exploration and the mushroom bodies.
+    pub fn olfactory() -> Self {
+        Self::explorer()
+    }
+
+    /// The visual tests of §IV.B: visual range 4 m, the fan-shaped body learns.
+    pub fn visual() -> Self {
+        Self::explorer()
+    }
+
+    /// The ellipsoid-body tests of §IV.C: exploration, then homing on a low battery.
+    pub fn ellipsoid() -> Self {
+        Self::explorer()
+    }
+
+    /// Curiosity (constant 0.7) and sleep drive exploration and homing.
+    fn explorer() -> Self {
+        BrainConfig {
+            mb: MbConfig::default(),
+            bsn: BsnConfig::diagonal(),
+            eval: EvalConfig::default(),
+            pb: PbConfig::default(),
+            fb: FbConfig::default(),
+            targets: TargetConfig {
+                templates: Vec::new(),
+            },
+            drives: [DriveSource::Constant(0.7), DriveSource::Sleep],
+            behaviors: [BehaviorKind::Explore, BehaviorKind::Homing],
+            motion: MotionConfig::default(),
+        }
+    }
+}
+
+impl BrainConfig<4> {
+    /// The BSN test of §IV.D: four hypothetical constant drives (1.0, 0.8, 0.8, 0.8) with the
+    /// paper's W and Y; behavior 1 explores, 2 homes, 3 and 4 rest.
+    pub fn bsn_test() -> Self {
+        BrainConfig {
+            mb: MbConfig::default(),
+            bsn: BsnConfig::paper(),
+            eval: EvalConfig::default(),
+            pb: PbConfig::default(),
+            fb: FbConfig::default(),
+            targets: TargetConfig {
+                templates: Vec::new(),
+            },
+            drives: [
+                DriveSource::Constant(1.0),
+                DriveSource::Constant(0.8),
+                DriveSource::Constant(0.8),
+                DriveSource::Constant(0.8),
+            ],
+            behaviors: [
+                BehaviorKind::Explore,
+                BehaviorKind::Homing,
+                BehaviorKind::Rest,
+                BehaviorKind::Rest,
+            ],
+            motion: MotionConfig::default(),
+        }
+    }
+}
+
+/// A per-robot-step summary; integers only (levels and weights as `q · 2⁻¹⁶`).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Telemetry {
+    /// The frame's sequence number.
+    pub seq: u32,
+    /// Robot steps since the brain started (this one included).
+    pub robot_step: u32,
+    /// MB spikes: Odor1, Odor2, punishment, reward, escape, approach.
+    pub mb_spikes: [u16; 6],
+    /// The MB's proposal.
+    pub mb_reaction: Reaction,
+    /// Plastic weights `[odor][escape, approach]`, Q16.
+    pub mb_weights: [[i32; 2]; ODORS],
+    /// WTA spikes per behavior.
+    pub bsn_spikes: Vec<u16, MAX_BEHAVIORS>,
+    /// The BSN's selected behavior.
+    pub selected: Option<u8>,
+    /// Drive levels, Q16.
+    pub drives: Vec<i32, MAX_BEHAVIORS>,
+    /// Every remembered feature value with its punishment value (Q16), per feature.
+    pub fb_values: [Vec<(i32, i32), FB_VALUES>; FEATURES],
+    /// Largest PV of the nearest object's features, Q16 (0 when nothing is in view).
+    pub fb_danger: i32,
+    /// EB distance from home, mm.
+    pub eb_r_mm: i32,
+    /// EB angular position, 32-bit binary angle.
+    pub eb_nu: u32,
+    /// Targets in long-term memory.
+    pub targets: Vec<TargetReport, EB_TARGETS>,
+    /// Digest of the complete brain state after this step.
+    pub digest: u64,
+}
+
+/// The result of one robot step.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct StepOutput {
+    /// What the robot does now.
+    pub command: MotorCommand,
+    /// What the brain did.
+    pub telemetry: Telemetry,
+}
+
+/// The insect brain with `N` drives and behaviors.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Brain<S: Scalar, const N: usize> {
+    mb: MushroomBody<S>,
+    bsn: Bsn<S, N>,
+    eval: BehaviorEvaluation<S, N>,
+    pb: ProtocerebralBridge,
+    fb: FanShapedBody<S>,
+    eb: EllipsoidBody<S>,
+    templates: Vec<VisualFeatures, EB_TARGETS>,
+    /// `Some(level)` for a constant drive, `None` for sleep.
+    drive_levels: [Option<S>; N],
+    behaviors: [BehaviorKind; N],
+    motion: MotionConfig,
+    rng: NoiseSource,
+
+    robot_step: u32,
+    run_len_mm: u16,
+    run_left_mm: u16,
+    escape_left: u8,
+    /// Robot step of the last visit of each remembered object (0: never).
+    visited: [u32; FB_OBJECTS],
+    last_drives: [S; N],
+    last_selected: Option<usize>,
+}
+
+/// Seed offset of the behaviors' random stream (the BSN noise uses the seed itself).
+const BEHAVIOR_STREAM: u64 = 0x9e37_79b9_7f4a_7c15;
+
+impl<S: Scalar, const N: usize> Brain<S, N> {
+    /// A brain at home, before its first robot step; all randomness comes from `seed`.
+    pub fn new(cfg: &BrainConfig<N>, seed: u64) -> Self {
+        let drive_levels = cfg.drives.map(|d| match d {
+            DriveSource::Constant(x) => Some(S::from_f64(x).clamp_to(S::ZERO, S::ONE)),
+            DriveSource::Sleep => None,
+        });
+        Brain {
+            mb: MushroomBody::new(&cfg.mb),
+            bsn: Bsn::new(&cfg.bsn, seed),
+            eval: BehaviorEvaluation::new(&cfg.eval),
+            pb: ProtocerebralBridge::new(&cfg.pb),
+            fb: FanShapedBody::new(&cfg.fb),
+            eb: EllipsoidBody::new(),
+            templates: cfg.targets.templates.clone(),
+            drive_levels,
+            behaviors: cfg.behaviors,
+            motion: cfg.motion,
+            rng: NoiseSource::new(seed ^ BEHAVIOR_STREAM),
+            robot_step: 0,
+            run_len_mm: 0,
+            run_left_mm: 0,
+            escape_left: 0,
+            visited: [0; FB_OBJECTS],
+            last_drives: [S::ZERO; N],
+            last_selected: None,
+        }
+    }
+
+    /// One robot step.
+    pub fn step(&mut self, frame: &SensorFrame) -> StepOutput {
+        self.step_observed(frame, &mut ())
+    }
+
+    /// One robot step; `observer` sees every network step of the MB and the BSN.
+    pub fn step_observed(
+        &mut self,
+        frame: &SensorFrame,
+        observer: &mut impl Observer<S>,
+    ) -> StepOutput {
+        self.robot_step = self.robot_step.wrapping_add(1);
+
+        // 1. Path integration.
+        let r_before = self.eb.r();
+        self.eb.update(&frame.odometry);
+
+        // 2. Drives and the evaluation of the last robot step's behavior.
+        let drives = self.drives(frame);
+        let verdict = match self.last_selected.and_then(|j| self.behaviors.get(j)) {
+            Some(BehaviorKind::Homing) => {
+                let r = self.eb.r();
+                if r < r_before {
+                    Verdict::Success
+                } else if r > r_before {
+                    Verdict::Failure
+                } else {
+                    Verdict::Neutral
+                }
+            }
+            _ => self
+                .eval
+                .drive_verdict(self.last_selected, &self.last_drives, &drives),
+        };
+        self.bsn
+            .set_bias(self.eval.bias(self.last_selected, verdict));
+
+        // 3. The two spiking networks.
+        let mb_out = self.mb.robot_step(
+            &MbInput {
+                odor: frame.odor.map(|l| l.to_scalar()),
+                punishment: frame.punishment.to_scalar(),
+                reward: frame.reward.to_scalar(),
+            },
+            observer,
+        );
+        let bsn_out = self.bsn.robot_step(&drives, observer);
+
+        // 4. Vision: the bridge, then the fan-shaped body on what is in range.
+        let pb = self.pb.sense(frame);
+        let mut in_view: Vec<VisualFeatures, MAX_DETECTIONS> = Vec::new();
+        let mut nearest_in_view = None;
+        for (i, d) in frame.detections.iter().enumerate() {
+            if self.pb.in_range(d) {
+                if pb.nearest.is_some_and(|n| n.index == i) {
+                    nearest_in_view = Some(in_view.len());
+                }
+                // Both lists hold MAX_DETECTIONS: cannot fail.
+                let _ = in_view.push(d.features);
+            }
+        }
+        self.fb
+            .observe(&in_view, nearest_in_view, frame.punishment.0);
+
+        // 5. Behavior.
+        let command = self.decide(frame, &pb, &mb_out, bsn_out.winner);
+        self.last_drives = drives;
+        self.last_selected = bsn_out.winner;
+
+        // 6. Telemetry.
+        let telemetry = self.telemetry(frame, &mb_out, &bsn_out.wta_spikes, &drives, &pb);
+        StepOutput { command, telemetry }
+    }
+
+    fn drives(&self, frame: &SensorFrame) -> [S; N] {
+        let sleep = S::ONE - frame.battery.to_scalar::<S>();
+        self.drive_levels.map(|d| d.unwrap_or(sleep))
+    }
+
+    /// A uniform random binary angle in `[−max, max]`.
+    fn random_turn(&mut self, max: u16) -> i16 {
+        let span = 2 * max as u64 + 1;
+        let pick = (self.rng.next_u32() as u64 * span) >> 32;
+        (pick as i64 - max as i64) as i16
+    }
+
+    fn command(&self, turn: i16, forward: i32, fast: bool, b: Behavior, r: Reason) -> MotorCommand {
+        let step = self.motion.step_max_mm as i32;
+        MotorCommand {
+            turn,
+            forward_mm: forward.clamp(-step, step) as i16,
+            speed_mm_s: if fast {
+                self.motion.escape_speed_mm_s
+            } else {
+                self.motion.speed_mm_s
+            },
+            behavior: b,
+            reason: r,
+        }
+    }
+
+    /// The nearest dangerous object in range, if any.
+    fn danger_in_view(&self, frame: &SensorFrame) -> Option<Sighting> {
+        frame
+            .detections
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| self.pb.in_range(d) && self.fb.is_dangerous(&d.features))
+            .min_by_key(|(_, d)| d.distance_mm)
+            .map(|(index, d)| Sighting {
+                index,
+                distance_mm: d.distance_mm,
+                bearing: d.bearing,
+                attractive: self.pb.in_front(d.bearing),
+            })
+    }
+
+    fn decide(
+        &mut self,
+        frame: &SensorFrame,
+        pb: &PbOutput,
+        mb: &MbOutput,
+        winner: Option<usize>,
+    ) -> MotorCommand {
+        let sonar = SonarView::new(&frame.sonar_mm);
+        let m = self.motion;
+
+        // Obstacle contact first: back off and turn to the freer side.
+        if frame.contact != 0 {
+            let back = if frame.contact & contact::BUMP_REAR != 0 {
+                m.back_off_mm as i32
+            } else {
+                -(m.back_off_mm as i32)
+            };
+            let turn = if sonar.left_is_freer() {
+                m.avoid_turn as i16
+            } else {
+                -(m.avoid_turn as i16)
+            };
+            self.run_left_mm = 0;
+            return self.command(turn, back, false, Behavior::AvoidObstacle, Reason::Contact);
+        }
+
+        // An encounter resets the growth of the exploration runs.
+        let sensed = frame.odor.iter().any(|l| l.0 > 0) || frame.punishment.0 > 0;
+        if pb.detected > 0 || sensed {
+            self.run_len_mm = 0;
+        }
+
+        let desired = self.desired(frame, mb, winner);
+
+        // Obstacle avoidance overrides the heading when the way is blocked.
+        let mut cmd = desired;
+        if cmd.forward_mm > 0 {
+            let free = sonar.free_distance(drive_direction(&cmd), m.corridor_half_width_mm);
+            if free < m.avoid_mm {
+                let turn = if sonar.left_is_freer() {
+                    m.avoid_turn as i16
+                } else {
+                    -(m.avoid_turn as i16)
+                };
+                cmd = self.command(
+                    turn,
+                    cmd.forward_mm as i32,
+                    false,
+                    Behavior::AvoidObstacle,
+                    Reason::Sonar,
+                );
+                self.run_left_mm = 0;
+            }
+        }
+        clip_to_clearance(&mut cmd, &sonar, m.corridor_half_width_mm, m.clearance_mm);
+        cmd
+    }
+
+    /// The command before obstacle avoidance: startup, escape, or the selected behavior.
+    fn desired(
+        &mut self,
+        frame: &SensorFrame,
+        mb: &MbOutput,
+        winner: Option<usize>,
+    ) -> MotorCommand {
+        let m = self.motion;
+        let step = m.step_max_mm as i32;
+
+        // The initial escape reaction: a random heading, then straight runs.
+        if self.robot_step <= m.initial_escape_steps as u32 {
+            let turn = if self.robot_step == 1 {
+                self.random_turn(i16::MAX as u16)
+            } else {
+                0
+            };
+            return self.command(turn, step, true, Behavior::InitialEscape, Reason::Startup);
+        }
+
+        // Escape: the FB knows where the danger is; the MB only that there is one.
+        let visual = self.danger_in_view(frame);
+        let odor = mb.reaction == Reaction::Escape;
+        if visual.is_some() || odor {
+            let was_escaping = self.escape_left > 0;
+            self.escape_left = m.escape_steps;
+            self.run_left_mm = 0;
+            return match visual {
+                Some(s) => {
+                    let away = s.bearing.wrapping_add(i16::MIN);
+                    self.command(away, step, true, Behavior::Escape, Reason::Fb)
+                }
+                None => {
+                    let turn = if was_escaping {
+                        0
+                    } else {
+                        i16::MIN.wrapping_add(self.random_turn(8192))
+                    };
+                    self.command(turn, step, true, Behavior::Escape, Reason::Mb)
+                }
+            };
+        }
+        if self.escape_left > 0 {
+            self.escape_left -= 1;
+            return self.command(0, step, true, Behavior::Escape, Reason::Mb);
+        }
+
+        let kind = winner
+            .and_then(|j| self.behaviors.get(j).copied())
+            .unwrap_or(BehaviorKind::Explore);
+        match kind {
+            BehaviorKind::Rest => self.command(0, 0, false, Behavior::Rest, Reason::Bsn),
+            BehaviorKind::Homing => self.homing(frame),
+            BehaviorKind::Explore => {
+                if let Some(cmd) = self.approach(frame) {
+                    return cmd;
+                }
+                if mb.reaction == Reaction::Approach {
+                    // A rewarded odor: keep going the way it grows.
+                    return self.command(0, step, false, Behavior::Approach, Reason::Mb);
+                }
+                self.explore()
+            }
+        }
+    }
+
+    fn homing(&mut self, frame: &SensorFrame) -> MotorCommand {
+        let r_mm = self.eb.r_mm();
+        if r_mm <= self.motion.home_radius_mm as i32 {
+            return self.command(0, 0, false, Behavior::Rest, Reason::Eb);
+        }
+        let heading = widen(frame.odometry.heading);
+        let turn = self.eb.home_direction().wrapping_sub(heading);
+        // 32-bit binary angle → 16-bit, rounded.
+        let turn = (turn.wrapping_add(1 << 15) >> 16) as u16 as i16;
+        self.command(turn, r_mm, false, Behavior::Homing, Reason::Bsn)
+    }
+
+    /// Approach the nearest attractive object that is neither dangerous nor visited lately.
+    fn approach(&mut self, frame: &SensorFrame) -> Option<MotorCommand> {
+        let m = self.motion;
+        let candidate = frame
+            .detections
+            .iter()
+            .filter(|d| self.pb.in_range(d) && self.pb.in_front(d.bearing))
+            .filter(|d| !self.fb.is_dangerous(&d.features))
+            .filter(|d| !self.recently_visited(&d.features))
+            .filter(|d| !self.is_stored_target(&d.features))
+            .min_by_key(|d| d.distance_mm)
+            .copied()?;
+        let gap = candidate.distance_mm as i32 - m.approach_stop_mm as i32;
+        if gap <= 0 {
+            // Reached: remember the visit, recognise a target, go on exploring.
+            if let Some(i) = self.fb.object_index(&candidate.features) {
+                self.visited[i] = self.robot_step;
+            }
+            if let Some(t) = self.template_of(&candidate.features) {
+                let heading = widen(frame.odometry.heading);
+                let bearing = (candidate.bearing as i32 as u32) << 16;
+                self.eb
+                    .store_target(t, heading, candidate.distance_mm, bearing);
+            }
+            self.run_left_mm = 0;
+            return None;
+        }
+        Some(self.command(
+            candidate.bearing,
+            gap,
+            false,
+            Behavior::Approach,
+            Reason::Pb,
+        ))
+    }
+
+    fn recently_visited(&self, f: &VisualFeatures) -> bool {
+        self.fb.object_index(f).is_some_and(|i| {
+            let v = self.visited[i];
+            v != 0 && self.robot_step.wrapping_sub(v) < self.motion.revisit_after as u32
+        })
+    }
+
+    fn template_of(&self, f: &VisualFeatures) -> Option<u8> {
+        let a = f.to_array();
+        self.templates
+            .iter()
+            .position(|t| self.fb.config().same_object(&t.to_array(), &a))
+            .map(|i| i as u8)
+    }
+
+    fn is_stored_target(&self, f: &VisualFeatures) -> bool {
+        self.template_of(f)
+            .is_some_and(|t| self.eb.targets().iter().any(|r| r.template == t))
+    }
+
+    /// Rover exploration with increasing mean free path.
+    fn explore(&mut self) -> MotorCommand {
+        let e = self.motion.explore;
+        let mut turn = 0;
+        if self.run_left_mm == 0 {
+            turn = self.random_turn(e.turn_max);
+            self.run_len_mm = if self.run_len_mm == 0 {
+                e.first_run_mm
+            } else {
+                self.run_len_mm
+                    .saturating_add(e.run_increment_mm)
+                    .min(e.run_max_mm)
+            };
+            self.run_left_mm = self.run_len_mm;
+        }
+        let forward = self.run_left_mm.min(self.motion.step_max_mm);
+        self.run_left_mm -= forward;
+        self.command(turn, forward as i32, false, Behavior::Explore, Reason::Bsn)
+    }
+
+    fn telemetry(
+        &self,
+        frame: &SensorFrame,
+        mb: &MbOutput,
+        wta: &[u16; N],
+        drives: &[S; N],
+        pb: &PbOutput,
+    ) -> Telemetry {
+        let mut t = Telemetry {
+            seq: frame.seq,
+            robot_step: self.robot_step,
+            mb_spikes: [
+                mb.odor_spikes[0],
+                mb.odor_spikes[1],
+                mb.punishment_spikes,
+                mb.reward_spikes,
+                mb.escape_spikes,
+                mb.approach_spikes,
+            ],
+            mb_reaction: mb.reaction,
+            selected: self.bsn.winner().map(|w| w as u8),
+            eb_r_mm: self.eb.r_mm(),
+            eb_nu: self.eb.nu(),
+            digest: self.digest(),
+            ..Telemetry::default()
+        };
+        for (o, row) in t.mb_weights.iter_mut().enumerate() {
+            *row = [
+                self.mb.weight(o, ESCAPE).to_q16(),
+                self.mb.weight(o, APPROACH).to_q16(),
+            ];
+        }
+        for j in 0..N.min(MAX_BEHAVIORS) {
+            let _ = t.bsn_spikes.push(wta[j]);
+            let _ = t.drives.push(drives[j].to_q16());
+        }
+        for (k, list) in t.fb_values.iter_mut().enumerate() {
+            for v in self.fb.values(k) {
+                let _ = list.push((v.value, v.pv.to_q16()));
+            }
+        }
+        t.fb_danger = pb
+            .nearest
+            .and_then(|n| frame.detections.get(n.index))
+            .map_or(0, |d| self.fb.danger(&d.features).to_q16());
+        for r in self.eb.targets() {
+            let _ = t.targets.push(*r);
+        }
+        t
+    }
+
+    /// The digest of the complete brain state.
+    pub fn digest(&self) -> u64 {
+        let mut d = Digest::new();
+        let mut scalars = Digest::new();
+        self.mb.for_each_state(|x| scalars.word(x.to_bits_u64()));
+        self.bsn
+            .for_each_state(|x| scalars.word(x.to_bits_u64()), |w| d.word(w));
+        self.fb
+            .for_each_state(|x| scalars.word(x.to_bits_u64()), |w| d.word(w));
+        self.eb
+            .for_each_state(|x| scalars.word(x.to_bits_u64()), |w| d.word(w));
+        self.rng.for_each_state(|w| d.word(w));
+        for x in self.last_drives {
+            scalars.word(x.to_bits_u64());
+        }
+        d.word(scalars.value());
+        for w in [
+            self.robot_step as u64,
+            self.run_len_mm as u64,
+            self.run_left_mm as u64,
+            self.escape_left as u64,
+            self.last_selected.map_or(u64::MAX, |s| s as u64),
+        ] {
+            d.word(w);
+        }
+        for v in self.visited {
+            d.word(v as u64);
+        }
+        d.value()
+    }
+
+    /// The mushroom bodies.
+    pub fn mb(&self) -> &MushroomBody<S> {
+        &self.mb
+    }
+
+    /// The Behavior Selection Network.
+    pub fn bsn(&self) -> &Bsn<S, N> {
+        &self.bsn
+    }
+
+    /// The fan-shaped body.
+    pub fn fb(&self) -> &FanShapedBody<S> {
+        &self.fb
+    }
+
+    /// The ellipsoid body.
+    pub fn eb(&self) -> &EllipsoidBody<S> {
+        &self.eb
+    }
+
+    /// The targets in long-term memory, as x, y from home (the end-of-mission report).
+    pub fn report(&self) -> &[TargetReport] {
+        self.eb.targets()
+    }
+
+    /// Robot steps run so far.
+    pub fn robot_steps(&self) -> u32 {
+        self.robot_step
+    }
+}

@@ -1,0 +1,442 @@
+//! The whole brain (`Brain::step`): homing, obstacle avoidance, escapes, targets,
+//! determinism, size, and fixed point against f64 on one scripted frame sequence.
+
+use brain_core::behavior::DEGREE;
+use brain_core::io::{SONARS, contact};
+use brain_core::objects::{BLUE_T, GREEN_T};
+use brain_core::{
+    Behavior, Brain, BrainConfig, Detection, Fixed, Level, Odometry, Reason, Scalar, SensorFrame,
+};
+
+/// The robot's true pose in a test world without walls; odometry is exact.
+#[derive(Clone, Copy, Debug)]
+struct Pose {
+    x: f64,
+    y: f64,
+    /// Radians.
+    th: f64,
+}
+
+impl Pose {
+    fn odometry(&self) -> Odometry {
+        Odometry {
+            x_mm: self.x.round() as i32,
+            y_mm: self.y.round() as i32,
+            heading: ((self.th.rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * 65536.0)
+                .round() as u32
+                & 0xFFFF) as u16,
+        }
+    }
+
+    /// Carries out a command exactly: turn in place, then drive.
+    fn apply(&mut self, turn: i16, forward_mm: i16) {
+        self.th += turn as f64 / 65536.0 * std::f64::consts::TAU;
+        self.x += forward_mm as f64 * self.th.cos();
+        self.y += forward_mm as f64 * self.th.sin();
+    }
+}
+
+fn frame(seq: u32, pose: &Pose, battery: f64) -> SensorFrame {
+    SensorFrame {
+        seq,
+        odometry: pose.odometry(),
+        battery: Level::from_fraction(battery),
+        sonar_mm: [5000; SONARS],
+        ..SensorFrame::default()
+    }
+}
+
+struct Splitmix(u64);
+
+impl Splitmix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Drives the robot (ignoring the brain) to `target` in a few legs, then lets the brain act
+/// with an empty battery; returns the final distance from home and the robot steps taken.
+fn home_from<S: Scalar>(target: Pose, seed: u64) -> (f64, usize) {
+    let mut brain = Brain::<S, 2>::new(&BrainConfig::ellipsoid(), seed);
+    let mut pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        th: 0.0,
+    };
+    let mut seq = 0;
+    brain.step(&frame(seq, &pose, 0.0));
+    // Scripted legs out: 10 equal steps to the target, then its heading.
+    let (dx, dy) = (target.x / 10.0, target.y / 10.0);
+    for _ in 0..10 {
+        pose.x += dx;
+        pose.y += dy;
+        seq += 1;
+        brain.step(&frame(seq, &pose, 0.0));
+    }
+    pose.th = target.th;
+    for steps in 0..300 {
+        seq += 1;
+        let out = brain.step(&frame(seq, &pose, 0.0));
+        let c = out.command;
+        if c.behavior == Behavior::Rest && c.reason == Reason::Eb {
+            return (pose.x.hypot(pose.y), steps);
+        }
+        assert!(
+            matches!(c.behavior, Behavior::Homing | Behavior::Rest),
+            "{c:?} at step {steps}"
+        );
+        pose.apply(c.turn, c.forward_mm);
+    }
+    panic!("never reached home from {target:?}");
+}
+
+#[test]
+fn homing_from_50_random_poses_ends_within_the_home_radius() {
+    let radius = BrainConfig::ellipsoid().motion.home_radius_mm as f64;
+    let mut rng = Splitmix(11);
+    let mut worst: f64 = 0.0;
+    for k in 0..50 {
+        let r = 1000.0 + 19_000.0 * rng.unit();
+        let a = std::f64::consts::TAU * rng.unit();
+        let target = Pose {
+            x: r * a.cos(),
+            y: r * a.sin(),
+            th: std::f64::consts::TAU * rng.unit(),
+        };
+        for (d, steps) in [home_from::<Fixed>(target, k), home_from::<f64>(target, k)] {
+            assert!(d <= radius, "ended {d:.0} mm from home, from {target:?}");
+            assert!(steps <= 30, "{steps} robot steps from {r:.0} mm");
+            worst = worst.max(d);
+        }
+    }
+    println!("homing from 50 poses 1–20 m out: worst final distance {worst:.0} mm");
+}
+
+/// A brain past its initial escape reaction, exploring at the origin.
+fn exploring_brain() -> (Brain<Fixed, 2>, Pose, u32) {
+    let mut brain = Brain::<Fixed, 2>::new(&BrainConfig::olfactory(), 3);
+    let pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        th: 0.0,
+    };
+    let mut seq = 0;
+    for _ in 0..5 {
+        brain.step(&frame(seq, &pose, 1.0));
+        seq += 1;
+    }
+    (brain, pose, seq)
+}
+
+/// A brain homing on an empty battery, 5 m out, facing home.
+fn homing_brain() -> (Brain<Fixed, 2>, Pose, u32) {
+    let mut brain = Brain::<Fixed, 2>::new(&BrainConfig::ellipsoid(), 3);
+    let mut pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        th: 0.0,
+    };
+    let mut seq = 0;
+    for _ in 0..6 {
+        brain.step(&frame(seq, &pose, 0.0));
+        pose.x += 1000.0;
+        seq += 1;
+    }
+    pose.th = std::f64::consts::PI;
+    let c = brain.step(&frame(seq, &pose, 0.0)).command;
+    assert_eq!(c.behavior, Behavior::Homing);
+    assert!(c.turn.unsigned_abs() < 2, "faces home: {c:?}");
+    (brain, pose, seq + 1)
+}
+
+#[test]
+fn obstacle_avoidance_turns_away_from_a_close_front_echo() {
+    // An echo 450 mm out at ±10° or ±30° lies in the robot's path home (within its 320 mm
+    // half-corridor): the robot turns to the freer side instead.
+    for (sonar, expect_left) in [(2usize, false), (3, false), (4, true), (5, true)] {
+        let (mut brain, pose, seq) = homing_brain();
+        let mut f = frame(seq, &pose, 0.0);
+        f.sonar_mm[sonar] = 450;
+        let c = brain.step(&f).command;
+        assert_eq!(
+            (c.behavior, c.reason),
+            (Behavior::AvoidObstacle, Reason::Sonar),
+            "sonar {sonar}: {c:?}"
+        );
+        assert_eq!(c.turn > 0, expect_left, "sonar {sonar}: {c:?}");
+        assert!(c.turn.unsigned_abs() as i32 >= 45 * DEGREE, "{c:?}");
+    }
+    // An echo off the path (±50°, 450 mm: 345 mm to the side) does not deflect homing.
+    let (mut brain, pose, seq) = homing_brain();
+    let mut f = frame(seq, &pose, 0.0);
+    f.sonar_mm[1] = 450;
+    assert_eq!(brain.step(&f).command.behavior, Behavior::Homing);
+    // A bump backs the robot off.
+    let (mut brain, pose, seq) = homing_brain();
+    let mut f = frame(seq, &pose, 0.0);
+    f.contact = contact::BUMP_FRONT | contact::STALL_LEFT;
+    let c = brain.step(&f).command;
+    assert_eq!(
+        (c.behavior, c.reason),
+        (Behavior::AvoidObstacle, Reason::Contact)
+    );
+    assert!(c.forward_mm < 0);
+}
+
+#[test]
+fn no_drive_runs_into_an_echo() {
+    let (mut brain, pose, mut seq) = exploring_brain();
+    for _ in 0..50 {
+        let mut f = frame(seq, &pose, 1.0);
+        f.sonar_mm = [900; SONARS];
+        let c = brain.step(&f).command;
+        // 900 mm of room everywhere, 400 mm clearance: never more than 500 mm.
+        assert!(c.forward_mm.unsigned_abs() <= 500, "{c:?}");
+        seq += 1;
+    }
+}
+
+fn sighting(features: brain_core::VisualFeatures, distance_mm: u16, bearing_deg: f64) -> Detection {
+    Detection {
+        distance_mm,
+        bearing: (bearing_deg / 360.0 * 65536.0).round() as i32 as i16,
+        features,
+    }
+}
+
+#[test]
+fn a_punished_odor_or_a_dangerous_sight_makes_the_robot_escape() {
+    // The MB's reflex: punishment drives the Escape neuron.
+    let (mut brain, pose, seq) = exploring_brain();
+    let mut f = frame(seq, &pose, 1.0);
+    f.punishment = Level::FULL;
+    let c = brain.step(&f).command;
+    assert_eq!(
+        (c.behavior, c.reason),
+        (Behavior::Escape, Reason::Mb),
+        "{c:?}"
+    );
+    assert!(
+        c.turn.unsigned_abs() as i32 >= 135 * DEGREE,
+        "turns round: {c:?}"
+    );
+
+    // The FB: a green T punished three times is dangerous; seen at +30°, the robot turns to
+    // put it behind.
+    let (mut brain, pose, mut seq) = exploring_brain();
+    for _ in 0..3 {
+        let mut f = frame(seq, &pose, 1.0);
+        f.detections.push(sighting(GREEN_T, 1500, 0.0)).unwrap();
+        f.punishment = Level::FULL;
+        brain.step(&f);
+        seq += 1;
+        for _ in 0..4 {
+            brain.step(&frame(seq, &pose, 1.0));
+            seq += 1;
+        }
+    }
+    assert!(brain.fb().is_dangerous(&GREEN_T));
+    let mut f = frame(seq, &pose, 1.0);
+    f.detections.push(sighting(GREEN_T, 3000, 30.0)).unwrap();
+    let c = brain.step(&f).command;
+    assert_eq!(
+        (c.behavior, c.reason),
+        (Behavior::Escape, Reason::Fb),
+        "{c:?}"
+    );
+    let away = -150 * 65536 / 360;
+    assert!((c.turn as i32 - away).abs() <= DEGREE, "{c:?}");
+}
+
+#[test]
+fn a_target_is_approached_recognised_and_reported() {
+    let mut brain = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), 5);
+    let mut pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        th: 0.0,
+    };
+    let target = (6000.0, 2000.0);
+    let mut approached = false;
+    for seq in 0..60 {
+        let (dx, dy) = (target.0 - pose.x, target.1 - pose.y);
+        let mut f = frame(seq, &pose, 1.0);
+        let d = dx.hypot(dy);
+        let bearing = (dy.atan2(dx) - pose.th).to_degrees();
+        if d < 2500.0 {
+            f.detections
+                .push(sighting(BLUE_T, d.round() as u16, bearing))
+                .unwrap();
+        }
+        let c = brain.step(&f).command;
+        approached |= c.behavior == Behavior::Approach && c.reason == Reason::Pb;
+        if !brain.report().is_empty() {
+            break;
+        }
+        // Head for the target after the initial escape, so that it comes into view.
+        if seq == 4 {
+            pose = Pose {
+                x: 4500.0,
+                y: 1500.0,
+                th: 0.3,
+            };
+            // Odometry jumps: the brain integrates it like any move.
+        } else {
+            pose.apply(c.turn, c.forward_mm);
+        }
+    }
+    assert!(approached, "never approached the blue T");
+    let report = brain.report();
+    assert_eq!(report.len(), 1);
+    let t = report[0];
+    assert_eq!(t.template, 0, "the blue T is the first template");
+    let err = ((t.x_mm as f64 - target.0).hypot(t.y_mm as f64 - target.1)).round();
+    assert!(err <= 5.0, "reported {t:?}, {err} mm off");
+}
+
+/// A scripted, open-loop frame sequence that exercises every structure: odometry along a
+/// wandering path, odor and punishment bursts, rewards, objects in view, a draining battery,
+/// sonar echoes and the odd bump.
+fn scripted_frames(n: u32) -> Vec<SensorFrame> {
+    let mut rng = Splitmix(2024);
+    let mut pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        th: 0.0,
+    };
+    (0..n)
+        .map(|seq| {
+            pose.apply(
+                ((rng.unit() - 0.5) * 16384.0) as i16,
+                (rng.unit() * 800.0) as i16,
+            );
+            let mut f = frame(seq, &pose, 1.0 - seq as f64 / n as f64);
+            let phase = seq % 40;
+            if (5..12).contains(&phase) {
+                f.odor[0] = Level::from_fraction(0.6 + 0.05 * (phase - 5) as f64);
+            }
+            if (10..12).contains(&phase) {
+                f.punishment = Level::from_fraction(0.8);
+            }
+            if (20..26).contains(&phase) {
+                f.odor[1] = Level::from_fraction(0.9);
+                if seq % 80 < 40 {
+                    f.reward = Level::from_fraction(0.7);
+                }
+            }
+            if (28..34).contains(&phase) {
+                let object = if seq % 120 < 40 { GREEN_T } else { BLUE_T };
+                f.detections
+                    .push(sighting(object, 3000 - 300 * (phase - 28) as u16, 20.0))
+                    .unwrap();
+                if object == GREEN_T && phase >= 32 {
+                    f.punishment = Level::from_fraction(0.6);
+                }
+            }
+            if rng.unit() < 0.1 {
+                f.sonar_mm[(rng.next() % 16) as usize] = 300 + (rng.next() % 600) as u16;
+            }
+            if rng.unit() < 0.01 {
+                f.contact = contact::BUMP_FRONT;
+            }
+            f
+        })
+        .collect()
+}
+
+#[test]
+fn same_seed_same_digests_different_seed_different_digests() {
+    let frames = scripted_frames(300);
+    let run = |seed| {
+        let mut b = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), seed);
+        frames
+            .iter()
+            .map(|f| b.step(f).telemetry.digest)
+            .collect::<Vec<_>>()
+    };
+    let (a, b, c) = (run(1), run(1), run(2));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert!(a.iter().zip(&c).filter(|(x, y)| x == y).count() < 5);
+    // The digest follows the state: after one differing frame the digests differ exactly
+    // when the states do (the fixed-point networks may fall back into the same state).
+    let mut original = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), 1);
+    let mut brain = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), 1);
+    let mut changed = frames.clone();
+    changed[100].odor[1] = Level::from_fraction(0.61);
+    let mut differ = 0;
+    for (k, (f, g)) in frames.iter().zip(&changed).enumerate() {
+        let (x, y) = (
+            original.step(f).telemetry.digest,
+            brain.step(g).telemetry.digest,
+        );
+        assert_eq!(x == y, original == brain, "robot step {k}");
+        if k == 100 {
+            assert_ne!(x, y, "the changed frame changes the state");
+        }
+        differ += usize::from(x != y);
+    }
+    println!(
+        "one changed odor level at step 100: {differ} of 200 later states (and digests) differ"
+    );
+}
+
+#[test]
+fn fixed_and_f64_choose_the_same_behavior_in_at_least_99_percent_of_robot_steps() {
+    let frames = scripted_frames(1000);
+    let mut total = 0;
+    let mut same = 0;
+    for seed in 0..5 {
+        let mut fixed = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), seed);
+        let mut reference = Brain::<f64, 2>::new(&BrainConfig::rescue(), seed);
+        for f in &frames {
+            let a = fixed.step(f).command;
+            let b = reference.step(f).command;
+            total += 1;
+            same += usize::from((a.behavior, a.reason) == (b.behavior, b.reason));
+        }
+    }
+    let fraction = same as f64 / total as f64;
+    println!(
+        "fixed vs f64: same behavior and reason in {same} of {total} robot steps ({:.2} %)",
+        100.0 * fraction
+    );
+    assert!(fraction >= 0.99);
+}
+
+#[test]
+fn the_rescue_brain_is_small() {
+    let size = std::mem::size_of::<Brain<Fixed, 2>>();
+    println!("size_of::<Brain<Fixed, 2>>() = {size} bytes");
+    assert!(size < 4096, "{size} bytes");
+}
+
+#[test]
+fn telemetry_reports_the_state() {
+    let frames = scripted_frames(60);
+    let mut brain = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), 9);
+    let mut last = None;
+    for f in &frames {
+        last = Some(brain.step(f));
+    }
+    let t = last.unwrap().telemetry;
+    assert_eq!(t.seq, 59);
+    assert_eq!(t.robot_step, 60);
+    assert_eq!(t.bsn_spikes.len(), 2);
+    assert_eq!(t.drives.len(), 2);
+    assert_eq!(t.mb_weights[0][0], brain.mb().weight(0, 0).to_q16());
+    assert_eq!(t.eb_r_mm, brain.eb().r_mm());
+    assert!(
+        t.fb_values[0]
+            .iter()
+            .any(|&(v, _)| v == GREEN_T.hue_deg as i32)
+    );
+    assert_eq!(t.digest, brain.digest());
+}
