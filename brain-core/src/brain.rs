@@ -37,7 +37,7 @@ pub const MAX_BEHAVIORS: usize = 4;
 /// Where a drive's level comes from (MODEL.md §8).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DriveSource {
-    /// A constant level in [0, 1] (curiosity [R: 0.7]; the hypothetical drives of the BSN
+    /// A constant level in [0, 1] (curiosity [R: 0.8]; the hypothetical drives of the BSN
     /// test).
     Constant(f64),
     /// Sleep: `1 − battery`, from the virtual battery sensor [P].
@@ -107,18 +107,23 @@ impl BrainConfig<2> {
         Self::explorer()
     }
 
-    /// Curiosity (constant 0.7) and sleep drive exploration and homing.
+    /// Curiosity (constant 0.8) and sleep drive exploration and homing.
     fn explorer() -> Self {
         BrainConfig {
             mb: MbConfig::default(),
-            bsn: BsnConfig::diagonal(),
+            bsn: BsnConfig {
+                // Without a margin the selection dithers between exploration and homing while
+                // the battery drains through the crossover (docs/decisions/0004).
+                switch_margin: 2,
+                ..BsnConfig::diagonal()
+            },
             eval: EvalConfig::default(),
             pb: PbConfig::default(),
             fb: FbConfig::default(),
             targets: TargetConfig {
                 templates: Vec::new(),
             },
-            drives: [DriveSource::Constant(0.7), DriveSource::Sleep],
+            drives: [DriveSource::Constant(0.8), DriveSource::Sleep],
             behaviors: [BehaviorKind::Explore, BehaviorKind::Homing],
             motion: MotionConfig::default(),
         }

@@ -7,7 +7,9 @@
 //! ([`crate::eval`], MODEL.md §7).
 //!
 //! Read-out [R]: the selected behavior is the WTA neuron with the most spikes in the last
-//! window of `window` network steps; a tie (or a silent window) keeps the previous choice.
+//! window of `window` network steps; a tie (or a silent window) keeps the previous choice,
+//! and a challenger must beat the current winner's count by more than `switch_margin`
+//! spikes (0 in the paper's test: the plain most-spikes rule).
 
 use crate::neuron::{Izhikevich, NeuronConfig, NeuronParams};
 use crate::noise::NoiseSource;
@@ -33,6 +35,9 @@ pub struct BsnConfig<const N: usize> {
     pub noise_sigma: f64,
     /// Network steps per read-out window [R: 100].
     pub window: u32,
+    /// Spikes by which a challenger must outnumber the current winner in a window to take
+    /// over [R: 0].
+    pub switch_margin: u16,
     /// Network steps per robot step [P: 100].
     pub steps_per_robot_step: u32,
 }
@@ -49,6 +54,7 @@ impl<const N: usize> BsnConfig<N> {
             g_drive: 40.0,
             noise_sigma: 2.0,
             window: 100,
+            switch_margin: 0,
             steps_per_robot_step: 100,
         }
     }
@@ -101,6 +107,7 @@ pub struct Bsn<S: Scalar, const N: usize> {
     g_drive: Coef<S>,
     noise_scale: Coef<S>,
     window: u32,
+    switch_margin: u16,
     steps_per_robot_step: u32,
 
     input: [Izhikevich<S>; N],
@@ -131,6 +138,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             g_drive: Coef::new(cfg.g_drive),
             noise_scale: NoiseSource::scale(cfg.noise_sigma),
             window: cfg.window.max(1),
+            switch_margin: cfg.switch_margin,
             steps_per_robot_step: cfg.steps_per_robot_step,
             input: [rest; N],
             wta: [rest; N],
@@ -194,12 +202,17 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         observer.bsn_step(self);
     }
 
-    /// Ends a read-out window: the most active WTA neuron wins; ties keep the previous choice.
+    /// Ends a read-out window: the most active WTA neuron wins; ties keep the previous choice,
+    /// and a challenger needs more than `switch_margin` spikes over the current winner.
     fn close_window(&mut self) {
         let best = self.window_counts.iter().copied().max().unwrap_or(0);
         let leaders = self.window_counts.iter().filter(|&&c| c == best).count();
         if best > 0 && leaders == 1 {
-            self.winner = self.window_counts.iter().position(|&c| c == best);
+            let leader = self.window_counts.iter().position(|&c| c == best);
+            let holder = self.winner.map_or(0, |w| self.window_counts[w]);
+            if self.winner.is_none() || best > holder.saturating_add(self.switch_margin) {
+                self.winner = leader;
+            }
         }
         self.window_counts = [0; N];
         self.window_step = 0;

@@ -301,9 +301,12 @@ fn a_target_is_approached_recognised_and_reported() {
     assert!(err <= 5.0, "reported {t:?}, {err} mm off");
 }
 
-/// A scripted, open-loop frame sequence that exercises every structure: odometry along a
-/// wandering path, odor and punishment bursts, rewards, objects in view, a draining battery,
-/// sonar echoes and the odd bump.
+/// A scripted, open-loop frame sequence that exercises every structure: odor and punishment
+/// bursts, rewards, T objects in view, sonar echoes, the odd bump, and the battery. It is made
+/// of episodes of 100 robot steps shaped like the paper's rescue run (low battery after about
+/// 65 robot steps): the path wanders out for 70 steps and then heads home (as a homing robot
+/// would, so that the behavior evaluation sees homing succeed); the battery falls 1.2 % per
+/// robot step and is full again at the start of the next episode.
 fn scripted_frames(n: u32) -> Vec<SensorFrame> {
     let mut rng = Splitmix(2024);
     let mut pose = Pose {
@@ -313,11 +316,18 @@ fn scripted_frames(n: u32) -> Vec<SensorFrame> {
     };
     (0..n)
         .map(|seq| {
-            pose.apply(
-                ((rng.unit() - 0.5) * 16384.0) as i16,
-                (rng.unit() * 800.0) as i16,
-            );
-            let mut f = frame(seq, &pose, 1.0 - seq as f64 / n as f64);
+            let t = seq % 100;
+            let wander = ((rng.unit() - 0.5) * 16384.0) as i16;
+            let turn = if t < 70 {
+                wander
+            } else {
+                let home = (-pose.y).atan2(-pose.x) - pose.th;
+                let home = (home / std::f64::consts::TAU * 65536.0).round() as i64 as i16;
+                home.wrapping_add(wander / 4)
+            };
+            pose.apply(turn, (rng.unit() * 800.0) as i16);
+            let battery = (1.0 - 0.012 * t as f64).max(0.0);
+            let mut f = frame(seq, &pose, battery);
             let phase = seq % 40;
             if (5..12).contains(&phase) {
                 f.odor[0] = Level::from_fraction(0.6 + 0.05 * (phase - 5) as f64);
@@ -393,14 +403,30 @@ fn fixed_and_f64_choose_the_same_behavior_in_at_least_99_percent_of_robot_steps(
     let frames = scripted_frames(1000);
     let mut total = 0;
     let mut same = 0;
+    let cfg = BrainConfig::rescue();
     for seed in 0..5 {
-        let mut fixed = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), seed);
-        let mut reference = Brain::<f64, 2>::new(&BrainConfig::rescue(), seed);
+        let mut fixed = Brain::<Fixed, 2>::new(&cfg, seed);
+        let mut reference = Brain::<f64, 2>::new(&cfg, seed);
         for f in &frames {
-            let a = fixed.step(f).command;
-            let b = reference.step(f).command;
+            let oa = fixed.step(f);
+            let ob = reference.step(f);
+            let (a, b) = (oa.command, ob.command);
             total += 1;
             same += usize::from((a.behavior, a.reason) == (b.behavior, b.reason));
+            if std::env::var("DIAG").is_ok() && (a.behavior, a.reason) != (b.behavior, b.reason) {
+                println!(
+                    "seed {seed} seq {}: fixed {:?}/{:?} sel {:?} mb {:?} | f64 {:?}/{:?} sel {:?} mb {:?}",
+                    f.seq,
+                    a.behavior,
+                    a.reason,
+                    oa.telemetry.selected,
+                    oa.telemetry.mb_reaction,
+                    b.behavior,
+                    b.reason,
+                    ob.telemetry.selected,
+                    ob.telemetry.mb_reaction
+                );
+            }
         }
     }
     let fraction = same as f64 / total as f64;

@@ -262,3 +262,57 @@ fn same_seed_same_selection_different_seed_different_noise() {
     assert_eq!(a.raster.spikes, b.raster.spikes);
     assert_ne!(a.raster.spikes, c.raster.spikes);
 }
+
+/// Battery falling 0.5 % per robot step under the rescue drives (curiosity 0.8, constant;
+/// sleep = 1 − battery): the battery level at which homing first wins, and the number of
+/// selection switches, per seed.
+fn battery_ramp(cfg: &BsnConfig<2>, seed: u64) -> (f64, usize) {
+    let mut bsn = Bsn::<Fixed, 2>::new(cfg, seed);
+    let (mut at, mut switches, mut last) = (None, 0, None);
+    for k in 0..200 {
+        let battery = 1.0 - 0.005 * k as f64;
+        let drives = [Fixed::from_f64(0.8), Fixed::from_f64(1.0 - battery)];
+        let winner = bsn.robot_step(&drives, &mut ()).winner;
+        if k < 100 {
+            // While the battery is above half, exploration always wins.
+            assert_eq!(winner, Some(0), "seed {seed}, battery {battery}");
+        }
+        if winner == Some(1) && at.is_none() {
+            at = Some(battery);
+        }
+        switches += usize::from(k > 0 && winner != last);
+        last = winner;
+    }
+    let at = at.expect("homing never won");
+    ((at * 1000.0).round() / 1000.0, switches)
+}
+
+#[test]
+fn the_rescue_bsn_turns_to_homing_when_the_battery_runs_low() {
+    // (At a curiosity of 0.7 its current of 28 would leave the WTA layer nearly silent: the
+    // BSN works with currents of about 32–42.)
+    let rescue = brain_core::BrainConfig::rescue().bsn;
+    let plain = BsnConfig {
+        switch_margin: 0,
+        ..rescue
+    };
+    let runs: Vec<_> = (0..10).map(|seed| battery_ramp(&rescue, seed)).collect();
+    let plain_runs: Vec<_> = (0..10).map(|seed| battery_ramp(&plain, seed)).collect();
+    let switches: usize = runs.iter().map(|r| r.1).sum();
+    let plain_switches: usize = plain_runs.iter().map(|r| r.1).sum();
+    println!(
+        "homing takes over at battery levels {:?}; {switches} switches in 10 runs (without \
+         the switch margin: {plain_switches}, first homing at {:?})",
+        runs.iter().map(|r| r.0).collect::<Vec<_>>(),
+        plain_runs.iter().map(|r| r.0).collect::<Vec<_>>()
+    );
+    for &(at, _) in &runs {
+        assert!((0.1..=0.35).contains(&at), "homing from battery {at}");
+    }
+    // One decisive switch per run with the margin; dithering without it.
+    assert!(switches <= 15, "{switches}");
+    assert!(
+        plain_switches >= 2 * switches,
+        "{plain_switches} vs {switches}"
+    );
+}

@@ -158,6 +158,20 @@ fn test() -> Result<(), String> {
                 "warnings",
             ]),
         )?;
+        run(
+            "cargo clippy (brain-core with serde)",
+            cargo().args([
+                "clippy",
+                "-p",
+                "brain-core",
+                "--all-targets",
+                "--features",
+                "serde",
+                "--",
+                "-D",
+                "warnings",
+            ]),
+        )?;
         cargo_test("cargo test (debug)", &["--workspace"], &mut totals)?;
         cargo_test(
             "cargo test (release)",
