@@ -8,6 +8,9 @@ use brain_core::{
     Behavior, Brain, BrainConfig, Detection, Fixed, Level, Odometry, Reason, Scalar, SensorFrame,
 };
 
+mod common;
+use common::{Splitmix, heading_u16};
+
 /// The robot's true pose in a test world without walls; odometry is exact.
 #[derive(Clone, Copy, Debug)]
 struct Pose {
@@ -18,13 +21,17 @@ struct Pose {
 }
 
 impl Pose {
+    const HOME: Pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        th: 0.0,
+    };
+
     fn odometry(&self) -> Odometry {
         Odometry {
             x_mm: self.x.round() as i32,
             y_mm: self.y.round() as i32,
-            heading: ((self.th.rem_euclid(std::f64::consts::TAU) / std::f64::consts::TAU * 65536.0)
-                .round() as u32
-                & 0xFFFF) as u16,
+            heading: heading_u16(self.th),
         }
     }
 
@@ -46,30 +53,11 @@ fn frame(seq: u32, pose: &Pose, battery: f64) -> SensorFrame {
     }
 }
 
-struct Splitmix(u64);
-
-impl Splitmix {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// Drives the robot (ignoring the brain) to `target` in a few legs, then lets the brain act
 /// with an empty battery; returns the final distance from home and the robot steps taken.
 fn home_from<S: Scalar>(target: Pose, seed: u64) -> (f64, usize) {
     let mut brain = Brain::<S, 2>::new(&BrainConfig::ellipsoid(), seed);
-    let mut pose = Pose {
-        x: 0.0,
-        y: 0.0,
-        th: 0.0,
-    };
+    let mut pose = Pose::HOME;
     let mut seq = 0;
     brain.step(&frame(seq, &pose, 0.0));
     // Scripted legs out: 10 equal steps to the target, then its heading.
@@ -122,11 +110,7 @@ fn homing_from_50_random_poses_ends_within_the_home_radius() {
 /// A brain past its initial escape reaction, exploring at the origin.
 fn exploring_brain() -> (Brain<Fixed, 2>, Pose, u32) {
     let mut brain = Brain::<Fixed, 2>::new(&BrainConfig::olfactory(), 3);
-    let pose = Pose {
-        x: 0.0,
-        y: 0.0,
-        th: 0.0,
-    };
+    let pose = Pose::HOME;
     let mut seq = 0;
     for _ in 0..5 {
         brain.step(&frame(seq, &pose, 1.0));
@@ -138,11 +122,7 @@ fn exploring_brain() -> (Brain<Fixed, 2>, Pose, u32) {
 /// A brain homing on an empty battery, 5 m out, facing home.
 fn homing_brain() -> (Brain<Fixed, 2>, Pose, u32) {
     let mut brain = Brain::<Fixed, 2>::new(&BrainConfig::ellipsoid(), 3);
-    let mut pose = Pose {
-        x: 0.0,
-        y: 0.0,
-        th: 0.0,
-    };
+    let mut pose = Pose::HOME;
     let mut seq = 0;
     for _ in 0..6 {
         brain.step(&frame(seq, &pose, 0.0));
@@ -258,11 +238,7 @@ fn a_punished_odor_or_a_dangerous_sight_makes_the_robot_escape() {
 #[test]
 fn a_target_is_approached_recognised_and_reported() {
     let mut brain = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), 5);
-    let mut pose = Pose {
-        x: 0.0,
-        y: 0.0,
-        th: 0.0,
-    };
+    let mut pose = Pose::HOME;
     let target = (6000.0, 2000.0);
     let mut approached = false;
     for seq in 0..60 {
@@ -309,11 +285,7 @@ fn a_target_is_approached_recognised_and_reported() {
 /// robot step and is full again at the start of the next episode.
 fn scripted_frames(n: u32) -> Vec<SensorFrame> {
     let mut rng = Splitmix(2024);
-    let mut pose = Pose {
-        x: 0.0,
-        y: 0.0,
-        th: 0.0,
-    };
+    let mut pose = Pose::HOME;
     (0..n)
         .map(|seq| {
             let t = seq % 100;

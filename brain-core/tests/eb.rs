@@ -4,21 +4,8 @@
 use brain_core::eb::{UNIT_MM, to_mm};
 use brain_core::{EllipsoidBody, Fixed, Odometry, Scalar};
 
-/// A deterministic generator for the tests' random walks (splitmix64).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
-}
+mod common;
+use common::{Splitmix, heading_u16};
 
 /// Odometry poses along a path given as (heading in degrees, length in mm) legs, the pose
 /// rounded to whole mm as encoders report it. The first pose is home.
@@ -32,7 +19,7 @@ fn poses(legs: &[(f64, f64)]) -> Vec<Odometry> {
         out.push(Odometry {
             x_mm: x.round() as i32,
             y_mm: y.round() as i32,
-            heading: ((deg.rem_euclid(360.0) / 360.0 * 65536.0).round() as u32 & 0xFFFF) as u16,
+            heading: heading_u16(rad),
         });
     }
     out
@@ -98,7 +85,7 @@ fn squares() {
 
 #[test]
 fn random_walks_of_1000_steps() {
-    let mut rng = Rng(7);
+    let mut rng = Splitmix(7);
     for walk in 0..20 {
         let mut heading = rng.below(360) as f64;
         let legs: Vec<_> = (0..1000)
