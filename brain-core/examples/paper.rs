@@ -12,15 +12,21 @@ use brain_core::{
 };
 use std::process::ExitCode;
 
+/// Odor level near an object, as the simulator's virtual sensors give it.
+const ODOR: f64 = 0.8;
+/// Punishment or reward level inside an object's effect radius.
+const EFFECT: f64 = 0.85;
+
 /// One encounter with a Table I object: the odor alone, the odor with the object's effect,
 /// then three robot steps away from it.
 fn encounter<S: Scalar>(mb: &mut MushroomBody<S>, odor: usize, punish: bool, reward: bool) {
     let mut near = MbInput::<S>::default();
-    near.odor[odor] = S::ONE;
+    near.odor[odor] = S::from_f64(ODOR);
     mb.robot_step(&near, &mut ());
     let mut contact = near;
-    contact.punishment = if punish { S::ONE } else { S::ZERO };
-    contact.reward = if reward { S::ONE } else { S::ZERO };
+    let effect = S::from_f64(EFFECT);
+    contact.punishment = if punish { effect } else { S::ZERO };
+    contact.reward = if reward { effect } else { S::ZERO };
     mb.robot_step(&contact, &mut ());
     for _ in 0..3 {
         mb.robot_step(&MbInput::default(), &mut ());
@@ -34,7 +40,7 @@ fn probe<S: Scalar>(mb: &MushroomBody<S>, odor: usize) -> MbOutput {
         copy.robot_step(&MbInput::default(), &mut ());
     }
     let mut input = MbInput::<S>::default();
-    input.odor[odor] = S::ONE;
+    input.odor[odor] = S::from_f64(ODOR);
     copy.robot_step(&input, &mut ())
 }
 
@@ -52,6 +58,7 @@ fn mushroom_bodies<S: Scalar>() {
         S::NAME
     );
     println!("Objects: A Odor1+punishment, B Odor2+reward, C Odor2+punishment, D Odor2 neutral.");
+    println!("Levels near an object: odor {ODOR}, punishment or reward {EFFECT}.");
     println!(
         "{:>5} {:>3} | {:>9} {:>9} {:>9} {:>9} | {:>14} {:>14}",
         "round", "obj", "O1→Esc", "O1→App", "O2→Esc", "O2→App", "Odor1 alone", "Odor2 alone"

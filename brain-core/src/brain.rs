@@ -494,8 +494,9 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
                     return cmd;
                 }
                 if mb.reaction == Reaction::Approach {
-                    // A rewarded odor: keep going the way it grows.
-                    return self.command(0, step, false, Behavior::Approach, Reason::Mb);
+                    // A rewarded odor and nothing in sight to approach: exploration goes on
+                    // without its turn, the way the odor was met.
+                    return self.command(0, step, false, Behavior::Explore, Reason::Mb);
                 }
                 self.explore()
             }

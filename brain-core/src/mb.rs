@@ -42,7 +42,7 @@ pub struct MbConfig {
     pub synapse: SynapseConfig,
     /// Plasticity of the odor synapses [P: STDP, 0.05, 1 %/100 steps; R: amplitudes].
     pub stdp: StdpConfig,
-    /// Sensory gain: input current of a sensory neuron at level 1 [R: 40].
+    /// Sensory gain: input current of a sensory neuron at level 1 [R: 50].
     pub g_in: f64,
     /// Weight of the fixed excitatory synapses [P: 10].
     pub w_excitatory: f64,
@@ -62,7 +62,7 @@ impl Default for MbConfig {
             neuron: NeuronConfig::CLASS_1,
             synapse: SynapseConfig::default(),
             stdp: StdpConfig::default(),
-            g_in: 40.0,
+            g_in: 50.0,
             w_excitatory: 10.0,
             w_inhibitory: -3.0,
             steps_per_robot_step: 100,

@@ -3,7 +3,8 @@
 //!
 //! An *encounter* is what a robot meeting an object lives through: one robot step smelling the
 //! odor, one robot step smelling it while the object's effect (punishment, reward or nothing)
-//! acts, then three robot steps away from it. A *probe* asks a copy of the network, after a
+//! acts, then three robot steps away from it. The levels are those of the simulator's virtual
+//! sensors near an object: odor 0.8, punishment or reward 0.85. A *probe* asks a copy of the network, after a
 //! rest, whether the odor alone makes it escape; the copy is thrown away, so probing does not
 //! teach.
 
@@ -17,14 +18,19 @@ enum Effect {
     Neutral,
 }
 
+/// Odor level near an object.
+const ODOR: f64 = 0.8;
+/// Punishment or reward level inside an object's effect radius.
+const EFFECT: f64 = 0.85;
+
 fn levels<S: Scalar>(odor: Option<usize>, effect: Option<Effect>) -> MbInput<S> {
     let mut input = MbInput::<S>::default();
     if let Some(o) = odor {
-        input.odor[o] = S::ONE;
+        input.odor[o] = S::from_f64(ODOR);
     }
     match effect {
-        Some(Effect::Punishment) => input.punishment = S::ONE,
-        Some(Effect::Reward) => input.reward = S::ONE,
+        Some(Effect::Punishment) => input.punishment = S::from_f64(EFFECT),
+        Some(Effect::Reward) => input.reward = S::from_f64(EFFECT),
         Some(Effect::Neutral) | None => {}
     }
     input

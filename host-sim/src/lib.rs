@@ -1,8 +1,27 @@
 //! # host-sim
 //!
 //! The simulated Pioneer P3-AT world (arena, objects, kinematics, odometry error, sonar and
-//! virtual sensors), scenarios, links to the brain (in-process or firmware), recorder, figures
-//! and the `host-sim` command line. The world model comes next; today this crate re-exports the
-//! brain so that downstream code has one import path.
+//! virtual sensors), the paper's experiments as scenario files, episodes run with the brain
+//! in-process (software in the loop), the recorder, the figures and batch statistics.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`scenario`] | scenario files (TOML) and their validation |
+//! | [`world`] | arena, P3-AT physics, sonar, odometry error, virtual sensors, battery |
+//! | [`sim`] | one episode: sense, step the brain, act, record |
+//! | [`outcomes`] | the paper's expected results, judged per episode |
+//! | [`record`] | the recorded data |
+//! | [`output`] | config.toml, steps.csv, neurons.csv, summary.json |
+//! | [`figures`] | the paper's figures (SVG and PNG) |
+//! | [`batch`] | many seeds in parallel, success rates with confidence intervals |
+
+pub mod batch;
+pub mod figures;
+pub mod outcomes;
+pub mod output;
+pub mod record;
+pub mod scenario;
+pub mod sim;
+pub mod world;
 
 pub use brain_core as brain;

@@ -1,0 +1,171 @@
+//! `host-sim`: run the paper's experiments on a simulated P3-AT with the brain in-process.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use host_sim::batch::{run_batch, write_batch};
+use host_sim::output::write_run;
+use host_sim::scenario::Scenario;
+use host_sim::sim::{Arith, RunOptions, run};
+
+/// Software-in-the-loop simulator of the Pioneer P3-AT driven by the flybrain insect brain.
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one episode and write its traces, summary and figures.
+    Run {
+        /// The scenario file (see `host-sim list`).
+        scenario: PathBuf,
+        /// Output directory (created).
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// The brain's arithmetic.
+        #[arg(long, value_enum, default_value = "fixed")]
+        arith: Arith,
+        /// Do not record every network step (no neurons.csv, no potential figures).
+        #[arg(long)]
+        no_neurons: bool,
+    },
+    /// Run many seeds in parallel and write success rates and means.
+    Batch {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Seeds, inclusive: A..B.
+        #[arg(long, value_parser = parse_seeds)]
+        seeds: (u64, u64),
+        /// Output directory (created).
+        #[arg(long)]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// The brain's arithmetic.
+        #[arg(long, value_enum, default_value = "fixed")]
+        arith: Arith,
+    },
+    /// List the scenarios and what each reproduces.
+    List {
+        /// The scenarios directory.
+        #[arg(long, default_value = "scenarios")]
+        dir: PathBuf,
+    },
+}
+
+fn parse_seeds(s: &str) -> Result<(u64, u64), String> {
+    let (a, b) = s
+        .split_once("..")
+        .ok_or_else(|| format!("seeds are written A..B (inclusive), not {s:?}"))?;
+    let a: u64 = a
+        .trim()
+        .parse()
+        .map_err(|_| format!("{a:?} is not a seed"))?;
+    let b: u64 = b
+        .trim()
+        .parse()
+        .map_err(|_| format!("{b:?} is not a seed"))?;
+    if b < a {
+        return Err(format!("the last seed {b} comes before the first {a}"));
+    }
+    Ok((a, b))
+}
+
+fn main() -> ExitCode {
+    match dispatch(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("host-sim: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            seed,
+            arith,
+            no_neurons,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let opts = RunOptions {
+                seed: seed.unwrap_or(s.seed),
+                arith,
+                neurons: !no_neurons && s.figures.neurons,
+            };
+            let ep = run(&s, opts);
+            let files = write_run(&out, &s, &opts, &ep)?;
+            println!(
+                "{} (seed {}, {}): {} robot steps",
+                ep.summary.scenario, opts.seed, ep.summary.arith, ep.summary.robot_steps
+            );
+            for (name, ok) in &ep.summary.outcomes {
+                println!("  {:<28} {}", name, if *ok { "yes" } else { "NO" });
+            }
+            for (name, v) in &ep.summary.metrics {
+                println!("  {name:<28} {v:.3}");
+            }
+            println!("wrote {} files to {}", files.len(), out.display());
+            Ok(())
+        }
+        Command::Batch {
+            scenario,
+            seeds,
+            out,
+            jobs,
+            arith,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true);
+            write_batch(&out, &runs, &report)?;
+            println!(
+                "{} ({}), seeds {}..{}:",
+                report.scenario, report.arith, seeds.0, seeds.1
+            );
+            for (name, r) in &report.outcomes {
+                println!(
+                    "  {:<28} {:>3}/{:<3} = {:5.1} %  (95 % CI {:.1}–{:.1} %)",
+                    name,
+                    r.successes,
+                    r.runs,
+                    100.0 * r.rate,
+                    100.0 * r.ci95_low,
+                    100.0 * r.ci95_high
+                );
+            }
+            println!("wrote batch.csv and batch.json to {}", out.display());
+            Ok(())
+        }
+        Command::List { dir } => list(&dir),
+    }
+}
+
+fn list(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    entries.sort();
+    if entries.is_empty() {
+        return Err(format!("{}: no scenario files (*.toml)", dir.display()).into());
+    }
+    for p in entries {
+        match Scenario::load(&p) {
+            Ok(s) => println!("{:<32} {}", p.display(), s.reproduces),
+            Err(e) => println!("{:<32} (invalid: {e})", p.display()),
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,213 @@
+//! The files a run writes: config.toml (the resolved scenario), steps.csv, neurons.csv,
+//! summary.json and the figures.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::scenario::{FEATURE_NAMES, Scenario};
+use crate::sim::{Episode, RunOptions};
+
+/// A file that could not be written, named.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {message}", path.display())]
+pub struct OutputError {
+    /// The file.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub message: String,
+}
+
+fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
+    OutputError {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Writes everything of an episode into `dir` (created if needed); returns the files.
+pub fn write_run(
+    dir: &Path,
+    scenario: &Scenario,
+    opts: &RunOptions,
+    ep: &Episode,
+) -> Result<Vec<PathBuf>, OutputError> {
+    fs::create_dir_all(dir).map_err(|e| fail(dir, e))?;
+    let mut files = Vec::new();
+
+    // The resolved scenario, with the seed and arithmetic actually used.
+    let path = dir.join("config.toml");
+    let mut resolved = scenario.clone();
+    resolved.seed = opts.seed;
+    let mut text = format!(
+        "# Resolved scenario of this run: arithmetic = \"{}\", seed = {}.\n",
+        opts.arith.name(),
+        opts.seed
+    );
+    text += &toml::to_string_pretty(&resolved).map_err(|e| fail(&path, e))?;
+    fs::write(&path, text).map_err(|e| fail(&path, e))?;
+    files.push(path);
+
+    let path = dir.join("steps.csv");
+    write_steps(&path, ep).map_err(|e| fail(&path, e))?;
+    files.push(path);
+
+    if !ep.recording.neurons.is_empty() {
+        let path = dir.join("neurons.csv");
+        write_neurons(&path, ep).map_err(|e| fail(&path, e))?;
+        files.push(path);
+    }
+
+    let path = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&ep.summary).map_err(|e| fail(&path, e))?;
+    fs::write(&path, json + "\n").map_err(|e| fail(&path, e))?;
+    files.push(path);
+
+    let figures = crate::figures::write_figures(&ep.recording, dir).map_err(|e| OutputError {
+        path: dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    files.extend(figures);
+    Ok(files)
+}
+
+fn write_steps(path: &Path, ep: &Episode) -> Result<(), Box<dyn std::error::Error>> {
+    let mut w = csv::Writer::from_path(path)?;
+    let mut header: Vec<String> = [
+        "step",
+        "true_x_mm",
+        "true_y_mm",
+        "true_heading_deg",
+        "odom_x_mm",
+        "odom_y_mm",
+        "odom_heading_deg",
+        "true_r_mm",
+        "true_nu_deg",
+        "eb_r_mm",
+        "eb_nu_deg",
+        "eb_world_x_mm",
+        "eb_world_y_mm",
+        "odor1",
+        "odor2",
+        "punishment",
+        "reward",
+        "battery",
+        "detections",
+        "behavior",
+        "reason",
+        "turn_deg",
+        "forward_mm",
+        "collided",
+        "spikes_odor1",
+        "spikes_odor2",
+        "spikes_punishment",
+        "spikes_reward",
+        "spikes_escape",
+        "spikes_approach",
+        "w_odor1_escape",
+        "w_odor1_approach",
+        "w_odor2_escape",
+        "w_odor2_approach",
+        "selected",
+    ]
+    .map(String::from)
+    .to_vec();
+    let n = ep.recording.steps.first().map_or(0, |r| r.drives.len());
+    for j in 0..n {
+        header.push(format!("drive{}", j + 1));
+        header.push(format!("wta_spikes{}", j + 1));
+    }
+    for name in FEATURE_NAMES {
+        header.push(format!("pv_{name}"));
+    }
+    header.push("digest".into());
+    w.write_record(&header)?;
+    for r in &ep.recording.steps {
+        let mut row: Vec<String> = vec![
+            r.step.to_string(),
+            format!("{:.1}", r.true_x_mm),
+            format!("{:.1}", r.true_y_mm),
+            format!("{:.2}", r.true_heading_deg),
+            r.odom_x_mm.to_string(),
+            r.odom_y_mm.to_string(),
+            format!("{:.2}", r.odom_heading_deg),
+            format!("{:.1}", r.true_r_mm),
+            format!("{:.2}", r.true_nu_deg),
+            format!("{:.0}", r.eb_r_mm),
+            format!("{:.2}", r.eb_nu_deg),
+            format!("{:.1}", r.eb_world_x_mm),
+            format!("{:.1}", r.eb_world_y_mm),
+            format!("{:.4}", r.odor[0]),
+            format!("{:.4}", r.odor[1]),
+            format!("{:.4}", r.punishment),
+            format!("{:.4}", r.reward),
+            format!("{:.4}", r.battery),
+            r.detections.to_string(),
+            r.behavior.clone(),
+            r.reason.clone(),
+            format!("{:.2}", r.turn_deg),
+            r.forward_mm.to_string(),
+            r.collided.to_string(),
+        ];
+        row.extend(r.mb_spikes.iter().map(|s| s.to_string()));
+        row.extend(r.weights.iter().flatten().map(|w| format!("{w:.5}")));
+        row.push(r.selected.map_or(String::new(), |s| (s + 1).to_string()));
+        for j in 0..n {
+            row.push(format!("{:.4}", r.drives.get(j).copied().unwrap_or(0.0)));
+            row.push(r.bsn_spikes.get(j).copied().unwrap_or(0).to_string());
+        }
+        // Per feature: every remembered value and its PV, "value:pv" joined by spaces.
+        for k in 0..FEATURE_NAMES.len() {
+            let cell = r.fb_values.get(k).map_or(String::new(), |vals| {
+                vals.iter()
+                    .map(|(v, pv)| format!("{v}:{pv:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            });
+            row.push(cell);
+        }
+        row.push(format!("{:016x}", r.digest));
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn write_neurons(path: &Path, ep: &Episode) -> Result<(), Box<dyn std::error::Error>> {
+    let file = fs::File::create(path)?;
+    let mut out = std::io::BufWriter::new(file);
+    let n = ep
+        .recording
+        .neurons
+        .first()
+        .map_or(0, |s| s.bsn_wta_v.len());
+    let mut header = String::from(
+        "robot_step,network_step,v_odor1,v_odor2,v_punishment,v_reward,v_escape,v_approach,\
+         s_odor1,s_odor2,s_punishment,s_reward,s_escape,s_approach",
+    );
+    for j in 0..n {
+        header += &format!(",v_input{0},v_wta{0},s_wta{0}", j + 1);
+    }
+    writeln!(out, "{header}")?;
+    for s in &ep.recording.neurons {
+        write!(out, "{},{}", s.robot_step, s.network_step)?;
+        for v in s.mb_v {
+            write!(out, ",{v:.3}")?;
+        }
+        for sp in s.mb_spiked {
+            write!(out, ",{}", u8::from(sp))?;
+        }
+        for j in 0..n {
+            write!(
+                out,
+                ",{:.3},{:.3},{}",
+                s.bsn_input_v.get(j).copied().unwrap_or(0.0),
+                s.bsn_wta_v.get(j).copied().unwrap_or(0.0),
+                u8::from(s.bsn_wta_spiked.get(j).copied().unwrap_or(false))
+            )?;
+        }
+        writeln!(out)?;
+    }
+    out.flush()?;
+    Ok(())
+}

@@ -1,0 +1,538 @@
+//! Scenario files (TOML): arena, objects, robot, sensors, brain overrides, run length.
+//!
+//! Unknown fields are errors (`deny_unknown_fields`), and so are impossible values; every
+//! error names the file and the field.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// Which paper experiment a scenario reproduces: it selects the brain preset's shape and the
+/// outcomes that are judged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Experiment {
+    /// §IV.A, Table I: olfactory learning in the mushroom bodies.
+    Mb,
+    /// §IV.B: green is the bad feature.
+    FbColor,
+    /// §IV.B, second experiment: the upright T is bad, colour neutral.
+    FbShape,
+    /// §IV.C, Fig. 9: path integration while moving randomly.
+    EbRandom,
+    /// §IV.C, Fig. 10: exploration, low battery, homing.
+    EbHoming,
+    /// §IV.D, Figs. 11–12: the four-drive behavior selection test.
+    Bsn,
+    /// §V, Figs. 13–16: the rescue run.
+    Rescue,
+}
+
+impl Experiment {
+    /// The name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Experiment::Mb => "mb",
+            Experiment::FbColor => "fb-color",
+            Experiment::FbShape => "fb-shape",
+            Experiment::EbRandom => "eb-random",
+            Experiment::EbHoming => "eb-homing",
+            Experiment::Bsn => "bsn",
+            Experiment::Rescue => "rescue",
+        }
+    }
+}
+
+/// A scenario as written in its file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// The experiment reproduced.
+    pub experiment: Experiment,
+    /// One line: what it reproduces.
+    pub reproduces: String,
+    /// Longest episode, robot steps.
+    pub robot_steps: u32,
+    /// Default seed.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// The arena.
+    pub arena: Arena,
+    /// Home (the start pose).
+    pub home: Home,
+    /// The robot.
+    #[serde(default)]
+    pub robot: Robot,
+    /// Virtual sensors.
+    #[serde(default)]
+    pub sensors: Sensors,
+    /// Overrides of the brain preset.
+    #[serde(default)]
+    pub brain: BrainOverrides,
+    /// Objects.
+    #[serde(default)]
+    pub objects: Vec<Object>,
+    /// What the figures show.
+    #[serde(default)]
+    pub figures: Figures,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+/// A rectangular arena `[0, width] × [0, height]` with walls all round.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Arena {
+    /// Extent along x, m.
+    pub width_m: f64,
+    /// Extent along y, m.
+    pub height_m: f64,
+    /// Box obstacles.
+    #[serde(default)]
+    pub boxes: Vec<BoxObstacle>,
+}
+
+/// An axis-aligned box obstacle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxObstacle {
+    /// Lower-left corner x, m.
+    pub x_m: f64,
+    /// Lower-left corner y, m.
+    pub y_m: f64,
+    /// Width, m.
+    pub width_m: f64,
+    /// Height, m.
+    pub height_m: f64,
+}
+
+/// Home: where the robot starts and where it returns.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Home {
+    /// x, m.
+    pub x_m: f64,
+    /// y, m.
+    pub y_m: f64,
+    /// Initial heading, degrees.
+    #[serde(default)]
+    pub heading_deg: f64,
+}
+
+/// MobileSim's odometry error modes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum OdometryMode {
+    /// Exact odometry.
+    None,
+    /// A new error for every update (MobileSim's default).
+    #[default]
+    RandomEachUpdate,
+    /// One error drawn at the start.
+    RandomInit,
+    /// The maximum error, always.
+    Constant,
+}
+
+/// The robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Robot {
+    /// Odometry error mode.
+    pub odometry: OdometryMode,
+    /// Largest relative error of each odometry increment (MobileSim: 0.0075).
+    pub odometry_error: f64,
+    /// Battery at the start (fraction).
+    pub battery_start: f64,
+    /// Battery used per metre driven.
+    pub battery_per_m: f64,
+    /// Battery used per robot step.
+    pub battery_per_step: f64,
+    /// Physics tick, ms.
+    pub tick_ms: f64,
+}
+
+impl Default for Robot {
+    fn default() -> Self {
+        Robot {
+            odometry: OdometryMode::RandomEachUpdate,
+            odometry_error: 0.0075,
+            battery_start: 1.0,
+            battery_per_m: 0.0,
+            battery_per_step: 0.0,
+            tick_ms: 10.0,
+        }
+    }
+}
+
+/// A `K exp(−d/τ)` sensor.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExpSensor {
+    /// Gain K (level at distance 0).
+    pub k: f64,
+    /// Decay length τ, m.
+    pub tau_m: f64,
+    /// Gaussian noise on the level (standard deviation).
+    #[serde(default)]
+    pub noise: f64,
+}
+
+/// The virtual sensors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensors {
+    /// Odor (every channel), zero beyond each object's odor range.
+    pub odor: ExpSensor,
+    /// Punishment, zero beyond each object's effect radius.
+    pub punishment: ExpSensor,
+    /// Reward, zero beyond each object's effect radius.
+    pub reward: ExpSensor,
+    /// Range of the panoramic camera, m.
+    pub vision_range_m: f64,
+    /// Gaussian noise on the sonar ranges, mm.
+    pub sonar_noise_mm: f64,
+}
+
+impl Default for Sensors {
+    fn default() -> Self {
+        Sensors {
+            odor: ExpSensor {
+                k: 1.0,
+                tau_m: 5.9,
+                noise: 0.0,
+            },
+            punishment: ExpSensor {
+                k: 1.0,
+                tau_m: 2.0,
+                noise: 0.0,
+            },
+            reward: ExpSensor {
+                k: 1.0,
+                tau_m: 2.0,
+                noise: 0.0,
+            },
+            vision_range_m: 4.0,
+            sonar_noise_mm: 0.0,
+        }
+    }
+}
+
+/// Overrides of the brain preset (absent = the preset's value).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct BrainOverrides {
+    /// Visual range of the protocerebral bridge, m.
+    pub vision_range_m: Option<f64>,
+    /// Constant curiosity drive.
+    pub curiosity: Option<f64>,
+    /// Home radius, m.
+    pub home_radius_m: Option<f64>,
+    /// Names of the scenario objects the robot knows as targets (their features become the
+    /// target templates).
+    #[serde(default)]
+    pub targets: Vec<String>,
+}
+
+/// What an object does when the robot comes near.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Effect {
+    /// Punishes inside the effect radius.
+    Punishment,
+    /// Rewards inside the effect radius.
+    Reward,
+    /// Nothing.
+    #[default]
+    Neutral,
+}
+
+/// The paper's T objects (Fig. 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Shape {
+    /// (c) blue upright T.
+    BlueT,
+    /// (a) blue inverted T.
+    BlueInvertedT,
+    /// (b) green upright T.
+    GreenT,
+    /// (d) green inverted T.
+    GreenInvertedT,
+}
+
+impl Shape {
+    /// The object's visual features.
+    pub fn features(self) -> brain_core::VisualFeatures {
+        use brain_core::objects::*;
+        match self {
+            Shape::BlueT => BLUE_T,
+            Shape::BlueInvertedT => BLUE_INVERTED_T,
+            Shape::GreenT => GREEN_T,
+            Shape::GreenInvertedT => GREEN_INVERTED_T,
+        }
+    }
+}
+
+/// An object in the arena.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    /// Name (for figures and reports).
+    pub name: String,
+    /// Centre x, m.
+    pub x_m: f64,
+    /// Centre y, m.
+    pub y_m: f64,
+    /// Radius of its solid body (collisions, sonar), m.
+    #[serde(default = "default_object_radius")]
+    pub radius_m: f64,
+    /// Odor channel (1 or 2), if it smells.
+    pub odor: Option<u8>,
+    /// How far its odor reaches, m.
+    #[serde(default = "default_odor_range")]
+    pub odor_range_m: f64,
+    /// Its effect.
+    #[serde(default)]
+    pub effect: Effect,
+    /// Radius of the effect, m.
+    #[serde(default)]
+    pub effect_radius_m: f64,
+    /// Its look, if the camera can see it.
+    pub shape: Option<Shape>,
+}
+
+fn default_object_radius() -> f64 {
+    0.25
+}
+
+fn default_odor_range() -> f64 {
+    3.0
+}
+
+/// What the figures follow.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Figures {
+    /// Feature values whose punishment values are plotted (paper Fig. 8).
+    #[serde(default)]
+    pub watch_pv: Vec<WatchedPv>,
+    /// Record every network step of the MB and BSN (neurons.csv, potential figures).
+    #[serde(default = "yes")]
+    pub neurons: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// A feature value to follow.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WatchedPv {
+    /// Legend label.
+    pub label: String,
+    /// "hue", "orientation", "size", "cog", "wideness" or "height".
+    pub feature: String,
+    /// The value.
+    pub value: i32,
+}
+
+/// The feature names, in the brain's order.
+pub const FEATURE_NAMES: [&str; 6] = ["hue", "orientation", "size", "cog", "wideness", "height"];
+
+/// A scenario that cannot be used, with the file and the field.
+#[derive(Debug)]
+pub struct ScenarioError {
+    /// The file.
+    pub file: PathBuf,
+    /// What is wrong (with the field's name).
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.file.display(), self.message)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+impl Scenario {
+    /// Reads and checks a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let err = |message: String| ScenarioError {
+            file: path.to_path_buf(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+        Scenario::parse(&text).map_err(err)
+    }
+
+    /// Parses and checks a scenario's text; the error names the field.
+    pub fn parse(text: &str) -> Result<Scenario, String> {
+        let s: Scenario = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The object index of a feature name.
+    pub fn feature_index(name: &str) -> Option<usize> {
+        FEATURE_NAMES.iter().position(|&n| n == name)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let positive = |field: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "field `{field}`: must be a positive number, not {v}"
+                ))
+            }
+        };
+        let non_negative = |field: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "field `{field}`: must be zero or positive, not {v}"
+                ))
+            }
+        };
+        let fraction = |field: &str, v: f64| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("field `{field}`: must lie in [0, 1], not {v}"))
+            }
+        };
+        if self.robot_steps == 0 || self.robot_steps > 100_000 {
+            return Err(format!(
+                "field `robot_steps`: must be 1 to 100000, not {}",
+                self.robot_steps
+            ));
+        }
+        let a = &self.arena;
+        positive("arena.width_m", a.width_m)?;
+        positive("arena.height_m", a.height_m)?;
+        if a.width_m > 250.0 || a.height_m > 250.0 {
+            return Err("field `arena`: at most 250 m on a side (the brain's range)".into());
+        }
+        let inside = |field: &str, x: f64, y: f64| {
+            if (0.0..=a.width_m).contains(&x) && (0.0..=a.height_m).contains(&y) {
+                Ok(())
+            } else {
+                Err(format!(
+                    "field `{field}`: ({x}, {y}) m is outside the {} × {} m arena",
+                    a.width_m, a.height_m
+                ))
+            }
+        };
+        for (i, b) in a.boxes.iter().enumerate() {
+            positive(&format!("arena.boxes[{i}].width_m"), b.width_m)?;
+            positive(&format!("arena.boxes[{i}].height_m"), b.height_m)?;
+            inside(&format!("arena.boxes[{i}]"), b.x_m, b.y_m)?;
+            inside(
+                &format!("arena.boxes[{i}]"),
+                b.x_m + b.width_m,
+                b.y_m + b.height_m,
+            )?;
+        }
+        inside("home", self.home.x_m, self.home.y_m)?;
+        let r = &self.robot;
+        non_negative("robot.odometry_error", r.odometry_error)?;
+        if r.odometry_error > 0.5 {
+            return Err(format!(
+                "field `robot.odometry_error`: {} is not a plausible relative error (at most 0.5)",
+                r.odometry_error
+            ));
+        }
+        fraction("robot.battery_start", r.battery_start)?;
+        non_negative("robot.battery_per_m", r.battery_per_m)?;
+        non_negative("robot.battery_per_step", r.battery_per_step)?;
+        if !(0.1..=100.0).contains(&r.tick_ms) {
+            return Err(format!(
+                "field `robot.tick_ms`: must be 0.1 to 100 ms, not {}",
+                r.tick_ms
+            ));
+        }
+        let s = &self.sensors;
+        for (name, e) in [
+            ("odor", &s.odor),
+            ("punishment", &s.punishment),
+            ("reward", &s.reward),
+        ] {
+            fraction(&format!("sensors.{name}.k"), e.k)?;
+            positive(&format!("sensors.{name}.tau_m"), e.tau_m)?;
+            non_negative(&format!("sensors.{name}.noise"), e.noise)?;
+        }
+        positive("sensors.vision_range_m", s.vision_range_m)?;
+        non_negative("sensors.sonar_noise_mm", s.sonar_noise_mm)?;
+        if let Some(v) = self.brain.vision_range_m {
+            positive("brain.vision_range_m", v)?;
+        }
+        if let Some(c) = self.brain.curiosity {
+            fraction("brain.curiosity", c)?;
+        }
+        if let Some(h) = self.brain.home_radius_m {
+            positive("brain.home_radius_m", h)?;
+        }
+        let mut names = std::collections::HashSet::new();
+        for (i, o) in self.objects.iter().enumerate() {
+            let f = |field: &str| format!("objects[{i}].{field} (\"{}\")", o.name);
+            if !names.insert(o.name.as_str()) {
+                return Err(format!("field `{}`: the name is used twice", f("name")));
+            }
+            inside(&f("x_m/y_m"), o.x_m, o.y_m)?;
+            positive(&f("radius_m"), o.radius_m)?;
+            non_negative(&f("odor_range_m"), o.odor_range_m)?;
+            non_negative(&f("effect_radius_m"), o.effect_radius_m)?;
+            if let Some(ch) = o.odor
+                && !(1..=2).contains(&ch)
+            {
+                return Err(format!(
+                    "field `{}`: odor channel {ch} does not exist (1 or 2)",
+                    f("odor")
+                ));
+            }
+            if o.effect != Effect::Neutral && o.effect_radius_m <= 0.0 {
+                return Err(format!(
+                    "field `{}`: a {:?} needs an effect radius above 0",
+                    f("effect_radius_m"),
+                    o.effect
+                ));
+            }
+        }
+        for (i, t) in self.brain.targets.iter().enumerate() {
+            match self.objects.iter().find(|o| &o.name == t) {
+                None => {
+                    return Err(format!(
+                        "field `brain.targets[{i}]`: no object is named \"{t}\""
+                    ));
+                }
+                Some(o) if o.shape.is_none() => {
+                    return Err(format!(
+                        "field `brain.targets[{i}]`: \"{t}\" has no shape, the camera cannot recognise it"
+                    ));
+                }
+                Some(_) => {}
+            }
+        }
+        if self.brain.targets.len() > 4 {
+            return Err("field `brain.targets`: the brain remembers at most 4 targets".into());
+        }
+        for (i, w) in self.figures.watch_pv.iter().enumerate() {
+            if Scenario::feature_index(&w.feature).is_none() {
+                return Err(format!(
+                    "field `figures.watch_pv[{i}].feature`: \"{}\" is not one of {FEATURE_NAMES:?}",
+                    w.feature
+                ));
+            }
+        }
+        Ok(())
+    }
+}

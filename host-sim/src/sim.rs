@@ -1,0 +1,378 @@
+//! One episode, software in the loop: the world senses, the brain steps, the world carries out
+//! the command; everything is recorded, and the experiment's outcomes are judged at the end.
+
+use std::collections::BTreeMap;
+
+use brain_core::io::{Behavior, Reason};
+use brain_core::mb::{APPROACH, ESCAPE, MbNeuron};
+use brain_core::{
+    Brain, BrainConfig, Bsn, Fixed, MbInput, MushroomBody, Observer, Reaction, Scalar,
+};
+use serde::Serialize;
+
+use crate::record::{ArenaSketch, NeuronSample, ObjectSketch, Recording, StepRecord};
+use crate::scenario::{Effect, Experiment, Scenario, Shape};
+use crate::world::{World, wrap};
+
+/// The arithmetic the brain computes in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Arith {
+    /// 16.16 fixed point (the product).
+    Fixed,
+    /// `f64` (the reference).
+    F64,
+}
+
+impl Arith {
+    /// Its name in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arith::Fixed => "fixed",
+            Arith::F64 => "f64",
+        }
+    }
+}
+
+/// How to run an episode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Seed of the brain's noise, the odometry error and the sensor noise.
+    pub seed: u64,
+    /// The brain's arithmetic.
+    pub arith: Arith,
+    /// Record every network step (neurons.csv and the potential figures).
+    pub neurons: bool,
+}
+
+/// What summary.json holds.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Summary {
+    /// Scenario (experiment) name.
+    pub scenario: String,
+    /// Seed.
+    pub seed: u64,
+    /// Arithmetic.
+    pub arith: String,
+    /// Robot steps run.
+    pub robot_steps: u32,
+    /// The paper's expected results, each true or false.
+    pub outcomes: BTreeMap<String, bool>,
+    /// Numbers behind them.
+    pub metrics: BTreeMap<String, f64>,
+}
+
+/// A finished episode.
+#[derive(Clone, Debug)]
+pub struct Episode {
+    /// Everything recorded.
+    pub recording: Recording,
+    /// The judged outcomes.
+    pub summary: Summary,
+}
+
+/// The brain configuration a scenario asks for (preset plus overrides).
+pub fn brain_config_2(s: &Scenario) -> BrainConfig<2> {
+    let mut cfg = match s.experiment {
+        Experiment::Mb => BrainConfig::olfactory(),
+        Experiment::FbColor | Experiment::FbShape => BrainConfig::visual(),
+        Experiment::EbRandom | Experiment::EbHoming => BrainConfig::ellipsoid(),
+        Experiment::Rescue | Experiment::Bsn => BrainConfig::rescue(),
+    };
+    if let Some(c) = s.brain.curiosity {
+        cfg.drives[0] = brain_core::DriveSource::Constant(c);
+    }
+    apply_common(s, &mut cfg.pb, &mut cfg.motion, &mut cfg.targets);
+    cfg
+}
+
+fn apply_common(
+    s: &Scenario,
+    pb: &mut brain_core::PbConfig,
+    motion: &mut brain_core::MotionConfig,
+    targets: &mut brain_core::brain::TargetConfig,
+) {
+    if let Some(v) = s.brain.vision_range_m {
+        pb.range_mm = (v * 1000.0).round().min(u16::MAX as f64) as u16;
+    }
+    if let Some(h) = s.brain.home_radius_m {
+        motion.home_radius_mm = (h * 1000.0).round().min(u16::MAX as f64) as u16;
+    }
+    if !s.brain.targets.is_empty() {
+        targets.templates.clear();
+        for name in &s.brain.targets {
+            if let Some(sh) = s
+                .objects
+                .iter()
+                .find(|o| &o.name == name)
+                .and_then(|o| o.shape)
+            {
+                // Validation bounds the list to the capacity.
+                let _ = targets.templates.push(sh.features());
+            }
+        }
+    }
+}
+
+/// Runs one episode of a scenario.
+pub fn run(s: &Scenario, opts: RunOptions) -> Episode {
+    match (s.experiment, opts.arith) {
+        (Experiment::Bsn, Arith::Fixed) => run_with::<Fixed, 4>(s, opts, bsn_config(s)),
+        (Experiment::Bsn, Arith::F64) => run_with::<f64, 4>(s, opts, bsn_config(s)),
+        (_, Arith::Fixed) => run_with::<Fixed, 2>(s, opts, brain_config_2(s)),
+        (_, Arith::F64) => run_with::<f64, 2>(s, opts, brain_config_2(s)),
+    }
+}
+
+/// The four-drive test brain with the scenario's overrides.
+pub fn bsn_config(s: &Scenario) -> BrainConfig<4> {
+    let mut cfg = BrainConfig::bsn_test();
+    apply_common(s, &mut cfg.pb, &mut cfg.motion, &mut cfg.targets);
+    cfg
+}
+
+/// Records network steps through the brain's observer hook.
+struct NeuronRecorder {
+    on: bool,
+    robot_step: u32,
+    samples: Vec<NeuronSample>,
+    /// Index of this robot step's first sample.
+    first: usize,
+    bsn_index: usize,
+}
+
+impl<S: Scalar> Observer<S> for NeuronRecorder {
+    fn mb_step<const O: usize>(&mut self, mb: &MushroomBody<S, O>) {
+        if !self.on {
+            return;
+        }
+        let neurons = [
+            MbNeuron::Odor(0),
+            MbNeuron::Odor(1),
+            MbNeuron::Punishment,
+            MbNeuron::Reward,
+            MbNeuron::Escape,
+            MbNeuron::Approach,
+        ];
+        self.samples.push(NeuronSample {
+            robot_step: self.robot_step,
+            network_step: self.samples.len() as u32 + 1,
+            mb_v: neurons.map(|n| mb.potential(n).to_f64()),
+            mb_spiked: neurons.map(|n| mb.spiked(n)),
+            bsn_input_v: Vec::new(),
+            bsn_wta_v: Vec::new(),
+            bsn_wta_spiked: Vec::new(),
+        });
+    }
+
+    fn bsn_step<const N: usize>(&mut self, bsn: &Bsn<S, N>) {
+        if !self.on {
+            return;
+        }
+        if let Some(sample) = self.samples.get_mut(self.first + self.bsn_index) {
+            sample.bsn_input_v = (0..N).map(|i| bsn.input_potential(i).to_f64()).collect();
+            sample.bsn_wta_v = (0..N).map(|j| bsn.wta_potential(j).to_f64()).collect();
+            sample.bsn_wta_spiked = bsn.wta_spiked().to_vec();
+        }
+        self.bsn_index += 1;
+    }
+}
+
+fn sketch(s: &Scenario, world: &World, cfg_home_radius_mm: f64, vision_mm: f64) -> ArenaSketch {
+    let objects = s
+        .objects
+        .iter()
+        .map(|o| {
+            let (rgb, shape) = match o.shape {
+                Some(Shape::BlueT) => ([40, 80, 220], "T"),
+                Some(Shape::BlueInvertedT) => ([40, 80, 220], "inverted-T"),
+                Some(Shape::GreenT) => ([30, 160, 60], "T"),
+                Some(Shape::GreenInvertedT) => ([30, 160, 60], "inverted-T"),
+                None => ([120, 120, 120], "disc"),
+            };
+            ObjectSketch {
+                name: o.name.clone(),
+                x_mm: o.x_m * 1000.0,
+                y_mm: o.y_m * 1000.0,
+                rgb,
+                shape: shape.into(),
+                odor: o.odor,
+                odor_range_mm: o.odor.map(|_| o.odor_range_m * 1000.0),
+                effect: match o.effect {
+                    Effect::Punishment => "punishment",
+                    Effect::Reward => "reward",
+                    Effect::Neutral => "neutral",
+                }
+                .into(),
+                effect_radius_mm: o.effect_radius_m * 1000.0,
+                visible: o.shape.is_some(),
+                target: s.brain.targets.contains(&o.name),
+            }
+        })
+        .collect();
+    let (w, h) = world.size();
+    ArenaSketch {
+        scenario: s.experiment.name().into(),
+        width_mm: w,
+        height_mm: h,
+        boxes: world.boxes().to_vec(),
+        objects,
+        home_mm: [world.home().x, world.home().y],
+        home_radius_mm: cfg_home_radius_mm,
+        vision_range_mm: vision_mm,
+    }
+}
+
+fn deg(a: f64) -> f64 {
+    wrap(a).to_degrees()
+}
+
+/// What the MB does with one odor alone, asked of a rested copy (learning in the copy is
+/// thrown away).
+pub fn mb_probe<S: Scalar>(mb: &MushroomBody<S>, odor: usize) -> brain_core::MbOutput {
+    let mut copy = mb.clone();
+    for _ in 0..3 {
+        copy.robot_step(&MbInput::default(), &mut ());
+    }
+    let mut input = MbInput::<S>::default();
+    input.odor[odor] = S::ONE;
+    copy.robot_step(&input, &mut ())
+}
+
+fn run_with<S: Scalar, const N: usize>(
+    s: &Scenario,
+    opts: RunOptions,
+    cfg: BrainConfig<N>,
+) -> Episode {
+    let mut world = World::new(s, opts.seed);
+    let mut brain = Brain::<S, N>::new(&cfg, opts.seed);
+    let mut rec = NeuronRecorder {
+        on: opts.neurons,
+        robot_step: 0,
+        samples: Vec::new(),
+        first: 0,
+        bsn_index: 0,
+    };
+    let mut steps = Vec::new();
+    let mut at_home_steps = 0;
+    let mut homing_seen = false;
+    for step in 1..=s.robot_steps {
+        let frame = world.sense(step);
+        let pose = world.pose();
+        rec.robot_step = step;
+        rec.first = rec.samples.len();
+        rec.bsn_index = 0;
+        let out = brain.step_observed(&frame, &mut rec);
+        let t = &out.telemetry;
+        let cmd = out.command;
+        let (tx, ty) = world.true_in_odometry_frame();
+        let eb = brain.eb();
+        let (ex, ey) = eb.position();
+        let unit = brain_core::eb::UNIT_MM as f64;
+        let (ewx, ewy) = world.odometry_to_world(ex.to_f64() * unit, ey.to_f64() * unit);
+        let exec = world.execute(&cmd);
+        let q16 = |v: i32| v as f64 / 65536.0;
+        steps.push(StepRecord {
+            step,
+            true_x_mm: pose.x,
+            true_y_mm: pose.y,
+            true_heading_deg: deg(pose.th),
+            odom_x_mm: frame.odometry.x_mm,
+            odom_y_mm: frame.odometry.y_mm,
+            odom_heading_deg: deg(frame.odometry.heading as f64 / 65536.0 * core::f64::consts::TAU),
+            true_r_mm: tx.hypot(ty),
+            true_nu_deg: deg(libm::atan2(ty, tx)),
+            eb_r_mm: t.eb_r_mm as f64,
+            eb_nu_deg: deg(t.eb_nu as f64 / 4_294_967_296.0 * core::f64::consts::TAU),
+            eb_world_x_mm: ewx,
+            eb_world_y_mm: ewy,
+            odor: frame.odor.map(|l| l.fraction()),
+            punishment: frame.punishment.fraction(),
+            reward: frame.reward.fraction(),
+            battery: frame.battery.fraction(),
+            detections: frame.detections.len() as u8,
+            behavior: format!("{:?}", cmd.behavior),
+            reason: format!("{:?}", cmd.reason),
+            turn_deg: cmd.turn as f64 * 360.0 / 65536.0,
+            forward_mm: cmd.forward_mm as i32,
+            collided: exec.collided,
+            mb_spikes: t.mb_spikes,
+            weights: t.mb_weights.map(|row| row.map(q16)),
+            fb_values: t
+                .fb_values
+                .iter()
+                .map(|v| v.iter().map(|&(value, pv)| (value, q16(pv))).collect())
+                .collect(),
+            drives: t.drives.iter().map(|&d| q16(d)).collect(),
+            selected: t.selected,
+            bsn_spikes: t.bsn_spikes.to_vec(),
+            digest: t.digest,
+        });
+        homing_seen |= cmd.behavior == Behavior::Homing;
+        if cmd.behavior == Behavior::Rest && cmd.reason == Reason::Eb && homing_seen {
+            at_home_steps += 1;
+            // Home, and the report given: the mission is over.
+            if at_home_steps >= 2 {
+                break;
+            }
+        }
+    }
+
+    let reported_targets = brain
+        .report()
+        .iter()
+        .map(|r| {
+            let (x, y) = world.odometry_to_world(r.x_mm as f64, r.y_mm as f64);
+            let name = cfg
+                .targets
+                .templates
+                .get(r.template as usize)
+                .and_then(|f| {
+                    s.objects
+                        .iter()
+                        .find(|o| o.shape.map(|sh| sh.features()) == Some(*f))
+                })
+                .map_or_else(|| format!("target {}", r.template), |o| o.name.clone());
+            (name, x, y)
+        })
+        .collect();
+    let watched_pvs = s
+        .figures
+        .watch_pv
+        .iter()
+        .filter_map(|w| Scenario::feature_index(&w.feature).map(|k| (w.label.clone(), k, w.value)))
+        .collect();
+    let home_radius = cfg.motion.home_radius_mm as f64;
+    let recording = Recording {
+        arena: sketch(s, &world, home_radius, cfg.pb.range_mm as f64),
+        steps,
+        neurons: rec.samples,
+        reported_targets,
+        watched_pvs,
+    };
+    let (outcomes, metrics) = crate::outcomes::judge(s, &recording, &brain, &world, home_radius);
+    let summary = Summary {
+        scenario: s.experiment.name().into(),
+        seed: opts.seed,
+        arith: opts.arith.name().into(),
+        robot_steps: recording.steps.len() as u32,
+        outcomes,
+        metrics,
+    };
+    Episode { recording, summary }
+}
+
+/// Whether a probe says the MB escapes on that odor alone.
+pub fn escapes_on<S: Scalar>(mb: &MushroomBody<S>, odor: usize) -> bool {
+    mb_probe(mb, odor).reaction == Reaction::Escape
+}
+
+/// The plastic weights as f64: [odor][escape, approach].
+pub fn weights<S: Scalar>(mb: &MushroomBody<S>) -> [[f64; 2]; 2] {
+    [0, 1].map(|o| {
+        [
+            mb.weight(o, ESCAPE).to_f64(),
+            mb.weight(o, APPROACH).to_f64(),
+        ]
+    })
+}

@@ -1,0 +1,622 @@
+//! The simulated world: arena, objects, the P3-AT and its sensors (MODEL.md §13–§14).
+//!
+//! - Kinematics: the P3-AT turns in place and drives straight (skid steer), integrated at a
+//!   fixed tick (10 ms by default) with its speed and acceleration limits: 0.6 m/s,
+//!   0.3 m/s² up, 0.6 m/s² down; 0.75 rad/s and 1.74 rad/s².
+//! - Body: a 626 × 505 mm rectangle. A tick that would overlap a wall, a box or an object
+//!   is not taken: the robot stops and the stall bits are set, as MobileSim does.
+//! - Sonar: 16 transducers at ARIA's `p3at.p` poses, one ray each, 0.1–5 m.
+//! - Odometry: MobileSim's error model — each update (every 100 ms) scales the x, y and
+//!   heading increments by (1 + e), e uniform in ±`odometry_error` — in its four modes.
+//! - Virtual sensors: odor, punishment, reward `K exp(−d/τ)` within their radii, and a
+//!   panoramic camera that reports objects within range and in line of sight with their
+//!   six features.
+//! - Battery: drains per metre driven and per robot step.
+
+use brain_core::io::{Detection, Level, MotorCommand, Odometry, SONARS, SensorFrame, contact};
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::scenario::{Effect, OdometryMode, Scenario};
+
+/// P3-AT body length, mm.
+pub const BODY_LENGTH_MM: f64 = 626.0;
+/// P3-AT body width, mm.
+pub const BODY_WIDTH_MM: f64 = 505.0;
+/// Top speed, mm/s.
+pub const MAX_SPEED: f64 = 600.0;
+/// Acceleration, mm/s².
+pub const ACCEL: f64 = 300.0;
+/// Deceleration, mm/s².
+pub const DECEL: f64 = 600.0;
+/// Top rotational speed, rad/s.
+pub const MAX_ROT_SPEED: f64 = 0.75;
+/// Rotational acceleration, rad/s².
+pub const ROT_ACCEL: f64 = 1.74;
+/// Shortest sonar range, mm.
+pub const SONAR_MIN_MM: f64 = 100.0;
+/// Longest sonar range, mm (and the reading for "no echo").
+pub const SONAR_MAX_MM: f64 = 5000.0;
+/// Odometry update period (MobileSim's SIP cycle), s.
+pub const ODOMETRY_UPDATE_S: f64 = 0.1;
+/// Longest a command may take, s (a drive of 1 m at 0.1 m/s, plus the turn).
+pub const COMMAND_TIMEOUT_S: f64 = 30.0;
+
+/// Sonar poses (x mm, y mm, direction deg) of ARIA's `p3at.p`.
+pub const SONAR_POSES: [(f64, f64, f64); SONARS] = [
+    (147.0, 136.0, 90.0),
+    (193.0, 119.0, 50.0),
+    (227.0, 79.0, 30.0),
+    (245.0, 27.0, 10.0),
+    (245.0, -27.0, -10.0),
+    (227.0, -79.0, -30.0),
+    (193.0, -119.0, -50.0),
+    (147.0, -136.0, -90.0),
+    (-144.0, -136.0, -90.0),
+    (-189.0, -119.0, -130.0),
+    (-223.0, -79.0, -150.0),
+    (-241.0, -27.0, -170.0),
+    (-241.0, 27.0, 170.0),
+    (-223.0, 79.0, 150.0),
+    (-189.0, 119.0, 130.0),
+    (-144.0, 136.0, 90.0),
+];
+
+/// A pose in the world frame: mm and radians.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// x, mm.
+    pub x: f64,
+    /// y, mm.
+    pub y: f64,
+    /// Heading, rad.
+    pub th: f64,
+}
+
+/// An object of the world (the scenario's, in mm).
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldObject {
+    /// Name.
+    pub name: String,
+    /// Centre, mm.
+    pub x: f64,
+    /// Centre, mm.
+    pub y: f64,
+    /// Body radius, mm.
+    pub radius: f64,
+    /// Odor channel index (0-based).
+    pub odor: Option<usize>,
+    /// Odor range, mm.
+    pub odor_range: f64,
+    /// Effect.
+    pub effect: Effect,
+    /// Effect radius, mm.
+    pub effect_radius: f64,
+    /// Features, if visible.
+    pub features: Option<brain_core::VisualFeatures>,
+}
+
+/// What a command did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Executed {
+    /// The robot hit something and stopped.
+    pub collided: bool,
+    /// Distance driven, mm.
+    pub driven_mm: f64,
+    /// Simulated time, s.
+    pub seconds: f64,
+}
+
+/// The world.
+#[derive(Clone, Debug)]
+pub struct World {
+    width: f64,
+    height: f64,
+    boxes: Vec<[f64; 4]>,
+    /// The objects.
+    pub objects: Vec<WorldObject>,
+    home: Pose,
+    pose: Pose,
+    odom: (f64, f64, f64),
+    odom_error: (f64, f64, f64),
+    mode: OdometryMode,
+    max_error: f64,
+    since_update: f64,
+    battery: f64,
+    battery_per_mm: f64,
+    battery_per_step: f64,
+    tick: f64,
+    sensors: crate::scenario::Sensors,
+    contact: u8,
+    rng: Xoshiro256PlusPlus,
+}
+
+fn uniform(rng: &mut Xoshiro256PlusPlus) -> f64 {
+    (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+fn gaussian(rng: &mut Xoshiro256PlusPlus) -> f64 {
+    // Box–Muller with libm, so that traces are the same on every host.
+    let u1 = uniform(rng).max(f64::MIN_POSITIVE);
+    let u2 = uniform(rng);
+    libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(core::f64::consts::TAU * u2)
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    let t = core::f64::consts::TAU;
+    let mut r = a % t;
+    if r > core::f64::consts::PI {
+        r -= t;
+    } else if r <= -core::f64::consts::PI {
+        r += t;
+    }
+    r
+}
+
+impl World {
+    /// The world of a scenario; `seed` drives the odometry error and the sensor noise.
+    pub fn new(s: &Scenario, seed: u64) -> World {
+        let mm = |m: f64| m * 1000.0;
+        let objects = s
+            .objects
+            .iter()
+            .map(|o| WorldObject {
+                name: o.name.clone(),
+                x: mm(o.x_m),
+                y: mm(o.y_m),
+                radius: mm(o.radius_m),
+                odor: o.odor.map(|c| c as usize - 1),
+                odor_range: mm(o.odor_range_m),
+                effect: o.effect,
+                effect_radius: mm(o.effect_radius_m),
+                features: o.shape.map(|sh| sh.features()),
+            })
+            .collect();
+        let home = Pose {
+            x: mm(s.home.x_m),
+            y: mm(s.home.y_m),
+            th: s.home.heading_deg.to_radians(),
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5157_0d1e_7a11_b0a7);
+        let draw =
+            |rng: &mut Xoshiro256PlusPlus| (uniform(rng) * 2.0 - 1.0) * s.robot.odometry_error;
+        let odom_error = match s.robot.odometry {
+            OdometryMode::None => (0.0, 0.0, 0.0),
+            OdometryMode::Constant => (
+                s.robot.odometry_error,
+                s.robot.odometry_error,
+                s.robot.odometry_error,
+            ),
+            OdometryMode::RandomInit | OdometryMode::RandomEachUpdate => {
+                (draw(&mut rng), draw(&mut rng), draw(&mut rng))
+            }
+        };
+        World {
+            width: mm(s.arena.width_m),
+            height: mm(s.arena.height_m),
+            boxes: s
+                .arena
+                .boxes
+                .iter()
+                .map(|b| {
+                    [
+                        mm(b.x_m),
+                        mm(b.y_m),
+                        mm(b.x_m + b.width_m),
+                        mm(b.y_m + b.height_m),
+                    ]
+                })
+                .collect(),
+            objects,
+            home,
+            pose: home,
+            odom: (0.0, 0.0, 0.0),
+            odom_error,
+            mode: s.robot.odometry,
+            max_error: s.robot.odometry_error,
+            since_update: 0.0,
+            battery: s.robot.battery_start,
+            battery_per_mm: s.robot.battery_per_m / 1000.0,
+            battery_per_step: s.robot.battery_per_step,
+            tick: s.robot.tick_ms / 1000.0,
+            sensors: s.sensors.clone(),
+            contact: 0,
+            rng,
+        }
+    }
+
+    /// The true pose.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// Moves the robot (tests and scripted starts); no collision check.
+    pub fn set_pose(&mut self, p: Pose) {
+        self.pose = p;
+    }
+
+    /// Home.
+    pub fn home(&self) -> Pose {
+        self.home
+    }
+
+    /// The battery level.
+    pub fn battery(&self) -> f64 {
+        self.battery
+    }
+
+    /// The odometry pose (odometry frame: the start pose is the origin, x along its
+    /// heading), mm and rad.
+    pub fn odometry(&self) -> (f64, f64, f64) {
+        self.odom
+    }
+
+    /// The arena extent, mm.
+    pub fn size(&self) -> (f64, f64) {
+        (self.width, self.height)
+    }
+
+    /// The box obstacles, mm.
+    pub fn boxes(&self) -> &[[f64; 4]] {
+        &self.boxes
+    }
+
+    /// The four corners of the body at `p`.
+    fn corners(p: &Pose) -> [(f64, f64); 4] {
+        let (hl, hw) = (BODY_LENGTH_MM / 2.0, BODY_WIDTH_MM / 2.0);
+        let (s, c) = libm::sincos(p.th);
+        [(hl, hw), (hl, -hw), (-hl, -hw), (-hl, hw)]
+            .map(|(a, b)| (p.x + a * c - b * s, p.y + a * s + b * c))
+    }
+
+    /// Whether the body at `p` overlaps a wall, a box or an object.
+    pub fn collides(&self, p: &Pose) -> bool {
+        let corners = Self::corners(p);
+        if corners
+            .iter()
+            .any(|&(x, y)| x < 0.0 || y < 0.0 || x > self.width || y > self.height)
+        {
+            return true;
+        }
+        if self.boxes.iter().any(|b| rect_overlaps_box(p, &corners, b)) {
+            return true;
+        }
+        self.objects.iter().any(|o| {
+            // The object's centre in the body frame, clamped to the body.
+            let (s, c) = libm::sincos(p.th);
+            let (dx, dy) = (o.x - p.x, o.y - p.y);
+            let (lx, ly) = (dx * c + dy * s, -dx * s + dy * c);
+            let qx = lx.clamp(-BODY_LENGTH_MM / 2.0, BODY_LENGTH_MM / 2.0);
+            let qy = ly.clamp(-BODY_WIDTH_MM / 2.0, BODY_WIDTH_MM / 2.0);
+            (lx - qx).hypot(ly - qy) < o.radius
+        })
+    }
+
+    /// Advances the odometry by a true increment (`ds` along the heading, `dth`).
+    fn odometry_step(&mut self, ds: f64, dth: f64) {
+        self.since_update += self.tick;
+        if self.mode == OdometryMode::RandomEachUpdate && self.since_update >= ODOMETRY_UPDATE_S {
+            self.since_update = 0.0;
+            let e = self.max_error;
+            let mut draw = || (uniform(&mut self.rng) * 2.0 - 1.0) * e;
+            self.odom_error = (draw(), draw(), draw());
+        }
+        let (ex, ey, eth) = self.odom_error;
+        let (x, y, th) = self.odom;
+        let th = th + dth * (1.0 + eth);
+        let (s, c) = libm::sincos(th);
+        self.odom = (x + ds * c * (1.0 + ex), y + ds * s * (1.0 + ey), th);
+    }
+
+    /// One tick of motion at (v mm/s, ω rad/s); false if it would collide (not taken).
+    fn tick_motion(&mut self, v: f64, w: f64) -> bool {
+        let dt = self.tick;
+        let th = self.pose.th + w * dt;
+        let mid = self.pose.th + w * dt / 2.0;
+        let next = Pose {
+            x: self.pose.x + v * dt * libm::cos(mid),
+            y: self.pose.y + v * dt * libm::sin(mid),
+            th: wrap(th),
+        };
+        if self.collides(&next) {
+            return false;
+        }
+        self.pose = next;
+        self.odometry_step(v * dt, w * dt);
+        true
+    }
+
+    /// Carries out a motor command: turn in place, then drive, within the P3-AT's limits.
+    pub fn execute(&mut self, cmd: &MotorCommand) -> Executed {
+        self.contact = 0;
+        let mut out = Executed {
+            collided: false,
+            driven_mm: 0.0,
+            seconds: 0.0,
+        };
+        let dt = self.tick;
+        // Turn: trapezoidal profile, stopping on the target angle.
+        let target = cmd.turn as f64 / 65536.0 * core::f64::consts::TAU;
+        let (mut turned, mut w) = (0.0f64, 0.0f64);
+        while out.seconds < COMMAND_TIMEOUT_S {
+            let left = target - turned;
+            if left.abs() < 1e-4 && w.abs() < ROT_ACCEL * dt {
+                break;
+            }
+            let want = left.signum() * MAX_ROT_SPEED.min(libm::sqrt(2.0 * ROT_ACCEL * left.abs()));
+            w += (want - w).clamp(-ROT_ACCEL * dt, ROT_ACCEL * dt);
+            // Never overshoot the last bit.
+            if (w * dt).abs() > left.abs() {
+                w = left / dt;
+            }
+            out.seconds += dt;
+            if !self.tick_motion(0.0, w) {
+                out.collided = true;
+                break;
+            }
+            turned += w * dt;
+        }
+        // Drive.
+        let distance = cmd.forward_mm as f64;
+        let top = (cmd.speed_mm_s as f64).clamp(0.0, MAX_SPEED);
+        let (mut driven, mut v) = (0.0f64, 0.0f64);
+        while !out.collided && out.seconds < COMMAND_TIMEOUT_S && top > 0.0 {
+            let left = distance - driven;
+            if left.abs() < 0.5 && v.abs() < DECEL * dt {
+                break;
+            }
+            let want = left.signum() * top.min(libm::sqrt(2.0 * DECEL * left.abs()));
+            let limit = if want.abs() > v.abs() {
+                ACCEL * dt
+            } else {
+                DECEL * dt
+            };
+            v += (want - v).clamp(-limit, limit);
+            if (v * dt).abs() > left.abs() {
+                v = left / dt;
+            }
+            out.seconds += dt;
+            if !self.tick_motion(v, 0.0) {
+                out.collided = true;
+                break;
+            }
+            driven += v * dt;
+        }
+        out.driven_mm = driven.abs();
+        if out.collided {
+            self.contact = contact::STALL_LEFT
+                | contact::STALL_RIGHT
+                | if distance < 0.0 {
+                    contact::BUMP_REAR
+                } else {
+                    contact::BUMP_FRONT
+                };
+        }
+        self.battery = (self.battery - out.driven_mm * self.battery_per_mm - self.battery_per_step)
+            .clamp(0.0, 1.0);
+        out
+    }
+
+    /// Distance along a ray from (x, y) in direction `dir` to the first wall, box or object
+    /// (mm; infinity if none).
+    pub fn ray(&self, x: f64, y: f64, dir: f64) -> f64 {
+        let (dy, dx) = libm::sincos(dir);
+        let mut best = f64::INFINITY;
+        // Walls.
+        if dx > 0.0 {
+            best = best.min((self.width - x) / dx);
+        } else if dx < 0.0 {
+            best = best.min(-x / dx);
+        }
+        if dy > 0.0 {
+            best = best.min((self.height - y) / dy);
+        } else if dy < 0.0 {
+            best = best.min(-y / dy);
+        }
+        for b in &self.boxes {
+            if let Some(t) = ray_box(x, y, dx, dy, b) {
+                best = best.min(t);
+            }
+        }
+        for o in &self.objects {
+            if let Some(t) = ray_circle(x, y, dx, dy, o.x, o.y, o.radius) {
+                best = best.min(t);
+            }
+        }
+        best.max(0.0)
+    }
+
+    fn line_of_sight(&self, x: f64, y: f64, tx: f64, ty: f64) -> bool {
+        let d = (tx - x).hypot(ty - y);
+        let (dx, dy) = ((tx - x) / d, (ty - y) / d);
+        !self
+            .boxes
+            .iter()
+            .any(|b| ray_box(x, y, dx, dy, b).is_some_and(|t| t < d))
+    }
+
+    /// The 16 sonar ranges at the current pose, mm.
+    pub fn sonar(&mut self) -> [u16; SONARS] {
+        let p = self.pose;
+        let (s, c) = libm::sincos(p.th);
+        let noise = self.sensors.sonar_noise_mm;
+        let mut out = [0u16; SONARS];
+        for (r, &(sx, sy, deg)) in out.iter_mut().zip(&SONAR_POSES) {
+            let (x, y) = (p.x + sx * c - sy * s, p.y + sx * s + sy * c);
+            let mut d = self.ray(x, y, p.th + deg.to_radians());
+            if noise > 0.0 && d < SONAR_MAX_MM {
+                d += noise * gaussian(&mut self.rng);
+            }
+            *r = d.clamp(SONAR_MIN_MM, SONAR_MAX_MM).round() as u16;
+        }
+        out
+    }
+
+    fn level(&mut self, k: f64, tau_mm: f64, d: f64, noise: f64) -> f64 {
+        let mut l = k * libm::exp(-d / tau_mm);
+        if noise > 0.0 {
+            l += noise * gaussian(&mut self.rng);
+        }
+        l.clamp(0.0, 1.0)
+    }
+
+    /// What the robot senses now.
+    pub fn sense(&mut self, seq: u32) -> SensorFrame {
+        let p = self.pose;
+        let mut f = SensorFrame {
+            seq,
+            battery: Level::from_fraction(self.battery),
+            contact: self.contact,
+            ..SensorFrame::default()
+        };
+        let s = self.sensors.clone();
+        let (mut odor, mut pun, mut rew) = ([0.0f64; 2], 0.0f64, 0.0f64);
+        for i in 0..self.objects.len() {
+            let o = self.objects[i].clone();
+            let d = (o.x - p.x).hypot(o.y - p.y);
+            if let Some(ch) = o.odor
+                && d < o.odor_range
+            {
+                let l = self.level(s.odor.k, s.odor.tau_m * 1000.0, d, s.odor.noise);
+                odor[ch] = odor[ch].max(l);
+            }
+            if d < o.effect_radius {
+                match o.effect {
+                    Effect::Punishment => {
+                        let l = self.level(
+                            s.punishment.k,
+                            s.punishment.tau_m * 1000.0,
+                            d,
+                            s.punishment.noise,
+                        );
+                        pun = pun.max(l);
+                    }
+                    Effect::Reward => {
+                        let l = self.level(s.reward.k, s.reward.tau_m * 1000.0, d, s.reward.noise);
+                        rew = rew.max(l);
+                    }
+                    Effect::Neutral => {}
+                }
+            }
+            if let Some(features) = o.features
+                && d < s.vision_range_m * 1000.0
+                && self.line_of_sight(p.x, p.y, o.x, o.y)
+            {
+                let bearing = wrap(libm::atan2(o.y - p.y, o.x - p.x) - p.th);
+                let det = Detection {
+                    distance_mm: d.round().min(u16::MAX as f64) as u16,
+                    bearing: (bearing / core::f64::consts::TAU * 65536.0).round() as i32 as i16,
+                    features,
+                };
+                // More objects than the frame holds: the nearest are kept (sorted below).
+                if f.detections.push(det).is_err() {
+                    let far = f
+                        .detections
+                        .iter()
+                        .enumerate()
+                        .max_by_key(|(_, x)| x.distance_mm)
+                        .map(|(j, x)| (j, x.distance_mm));
+                    if let Some((j, dmax)) = far
+                        && det.distance_mm < dmax
+                    {
+                        f.detections[j] = det;
+                    }
+                }
+            }
+        }
+        f.odor = odor.map(Level::from_fraction);
+        f.punishment = Level::from_fraction(pun);
+        f.reward = Level::from_fraction(rew);
+        f.sonar_mm = self.sonar();
+        let (x, y, th) = self.odom;
+        f.odometry = Odometry {
+            x_mm: x.round() as i32,
+            y_mm: y.round() as i32,
+            heading: ((th.rem_euclid(core::f64::consts::TAU) / core::f64::consts::TAU * 65536.0)
+                .round() as u32
+                & 0xFFFF) as u16,
+        };
+        f
+    }
+
+    /// The true pose in the odometry frame (the frame the brain's estimates are in).
+    pub fn true_in_odometry_frame(&self) -> (f64, f64) {
+        let (dx, dy) = (self.pose.x - self.home.x, self.pose.y - self.home.y);
+        let (s, c) = libm::sincos(self.home.th);
+        (dx * c + dy * s, -dx * s + dy * c)
+    }
+
+    /// An odometry-frame point in the world frame.
+    pub fn odometry_to_world(&self, x: f64, y: f64) -> (f64, f64) {
+        let (s, c) = libm::sincos(self.home.th);
+        (self.home.x + x * c - y * s, self.home.y + x * s + y * c)
+    }
+}
+
+/// Whether the body (corners of an oriented rectangle) overlaps an axis-aligned box
+/// (separating axis test).
+fn rect_overlaps_box(p: &Pose, corners: &[(f64, f64); 4], b: &[f64; 4]) -> bool {
+    // Box axes.
+    let (minx, maxx) = corners
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, z), c| (a.min(c.0), z.max(c.0)));
+    let (miny, maxy) = corners
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, z), c| (a.min(c.1), z.max(c.1)));
+    if maxx < b[0] || minx > b[2] || maxy < b[1] || miny > b[3] {
+        return false;
+    }
+    // Body axes.
+    let (s, c) = libm::sincos(p.th);
+    let box_corners = [(b[0], b[1]), (b[2], b[1]), (b[2], b[3]), (b[0], b[3])];
+    for (ax, ay, half) in [(c, s, BODY_LENGTH_MM / 2.0), (-s, c, BODY_WIDTH_MM / 2.0)] {
+        let centre = p.x * ax + p.y * ay;
+        let (lo, hi) = box_corners
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &(x, y)| {
+                let v = x * ax + y * ay;
+                (l.min(v), h.max(v))
+            });
+        if hi < centre - half || lo > centre + half {
+            return false;
+        }
+    }
+    true
+}
+
+/// Ray–box intersection distance (slab method), if ahead.
+fn ray_box(x: f64, y: f64, dx: f64, dy: f64, b: &[f64; 4]) -> Option<f64> {
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for (o, d, lo, hi) in [(x, dx, b[0], b[2]), (y, dy, b[1], b[3])] {
+        if d.abs() < 1e-12 {
+            if o < lo || o > hi {
+                return None;
+            }
+        } else {
+            let (a, z) = ((lo - o) / d, (hi - o) / d);
+            t0 = t0.max(a.min(z));
+            t1 = t1.min(a.max(z));
+        }
+    }
+    (t0 <= t1).then_some(t0)
+}
+
+/// Ray–circle intersection distance, if ahead.
+fn ray_circle(x: f64, y: f64, dx: f64, dy: f64, cx: f64, cy: f64, r: f64) -> Option<f64> {
+    let (fx, fy) = (x - cx, y - cy);
+    let b = fx * dx + fy * dy;
+    let c = fx * fx + fy * fy - r * r;
+    let disc = b * b - c;
+    if disc < 0.0 {
+        return None;
+    }
+    let t = -b - libm::sqrt(disc);
+    if t >= 0.0 {
+        Some(t)
+    } else if c < 0.0 {
+        Some(0.0)
+    } else {
+        None
+    }
+}
