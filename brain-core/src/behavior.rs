@@ -76,7 +76,8 @@ pub struct MotionConfig {
     pub explore: ExploreConfig,
     /// Robot steps an escape lasts [R: 2].
     pub escape_steps: u8,
-    /// An approach ends this far from the object, mm [R: 800].
+    /// An approach ends this far from the object's centre, mm [R: 1200: farther than the
+    /// sonar avoidance lets the robot come to a 0.5 m wide object].
     pub approach_stop_mm: u16,
     /// Robot steps before an object reached is approached again [R: 40].
     pub revisit_after: u16,
@@ -103,7 +104,7 @@ impl Default for MotionConfig {
             initial_escape_steps: 3,
             explore: ExploreConfig::default(),
             escape_steps: 2,
-            approach_stop_mm: 800,
+            approach_stop_mm: 1200,
             revisit_after: 40,
             home_radius_mm: 500,
             avoid_mm: 600,

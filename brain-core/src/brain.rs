@@ -388,20 +388,23 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
         let sonar = SonarView::new(&frame.sonar_mm);
         let m = self.motion;
 
-        // Obstacle contact first: back off and turn to the freer side.
+        // Obstacle contact first: back straight off (a turn could swing the body into what
+        // it touches); the next robot step's sonar avoidance turns it away.
         if frame.contact != 0 {
             let back = if frame.contact & contact::BUMP_REAR != 0 {
                 m.back_off_mm as i32
             } else {
                 -(m.back_off_mm as i32)
             };
-            let turn = if sonar.left_is_freer() {
-                m.avoid_turn as i16
-            } else {
-                -(m.avoid_turn as i16)
-            };
             self.run_left_mm = 0;
-            return self.command(turn, back, false, Behavior::AvoidObstacle, Reason::Contact);
+            let mut cmd = self.command(0, back, false, Behavior::AvoidObstacle, Reason::Contact);
+            clip_to_clearance(
+                &mut cmd,
+                &sonar,
+                m.corridor_half_width_mm,
+                m.clearance_mm / 4,
+            );
+            return cmd;
         }
 
         // An encounter resets the growth of the exploration runs.

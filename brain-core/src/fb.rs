@@ -8,7 +8,11 @@
 //!   each of its features — **once per punishment event** [R], an event being a run of
 //!   consecutive punished robot steps;
 //! - an object in view while the robot is not punished lowers the PV of each of its features
-//!   by `decrement` (0.25) [R], not below 0 — once per value per robot step;
+//!   by `decrement` (0.25) [R], not below 0 — once per value per robot step; a PV on the
+//!   plateau (above 2) is lowered by `plateau_decrement` (0.05) [R] only, so that the
+//!   hysteresis is the long memory the paper describes ("the robot will remember this bad
+//!   feature association for a long time, even if the learning is not reinforced"): 100
+//!   sightings instead of 20 before a dangerous feature is forgotten;
 //! - features of objects not in view keep their PV [P];
 //! - a PV that exceeds 2 is raised to 7 [P] (hysteresis: a long memory);
 //! - the robot escapes an object whose largest feature PV exceeds θ = 2 [R].
@@ -50,6 +54,8 @@ pub struct FbConfig {
     pub increment: f64,
     /// PV removed from each feature of an object in view per unpunished robot step [R: 0.25].
     pub decrement: f64,
+    /// The same for a PV on the plateau (above `jump_above`) [R: 0.05].
+    pub plateau_decrement: f64,
     /// A PV above this jumps to `jump_to` [P: 2].
     pub jump_above: f64,
     /// The plateau of the hysteresis [P: 7].
@@ -76,6 +82,7 @@ impl Default for FbConfig {
             ],
             increment: 1.0,
             decrement: 0.25,
+            plateau_decrement: 0.05,
             jump_above: 2.0,
             jump_to: 7.0,
             escape_threshold: 2.0,
@@ -129,6 +136,7 @@ pub struct FanShapedBody<S: Scalar> {
     cfg: FbConfig,
     increment: S,
     decrement: S,
+    plateau_decrement: S,
     jump_above: S,
     jump_to: S,
     escape_threshold: S,
@@ -145,6 +153,7 @@ impl<S: Scalar> FanShapedBody<S> {
             cfg: *cfg,
             increment: S::from_f64(cfg.increment),
             decrement: S::from_f64(cfg.decrement),
+            plateau_decrement: S::from_f64(cfg.plateau_decrement),
             jump_above: S::from_f64(cfg.jump_above),
             jump_to: S::from_f64(cfg.jump_to),
             escape_threshold: S::from_f64(cfg.escape_threshold),
@@ -243,7 +252,12 @@ impl<S: Scalar> FanShapedBody<S> {
                 } else if !touched[k][slot] {
                     touched[k][slot] = true;
                     if let Some(m) = &mut self.values[k][slot] {
-                        m.pv = (m.pv - self.decrement).max_of(S::ZERO);
+                        let step = if m.pv > self.jump_above {
+                            self.plateau_decrement
+                        } else {
+                            self.decrement
+                        };
+                        m.pv = (m.pv - step).max_of(S::ZERO);
                     }
                 }
             }

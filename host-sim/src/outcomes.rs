@@ -5,8 +5,8 @@
 //!
 //! | experiment | outcome | true when |
 //! |---|---|---|
-//! | mb | `odor1_escape_learned` | Odor1 alone makes the MB propose escape (a rested copy probed at the end) |
-//! | mb | `odor2_no_escape` | Odor2 alone does not make it propose escape |
+//! | mb | `odor1_escape_learned` | at least once, Odor1 alone (no punishment spike) made the MB propose escape: the robot escaped before the shock |
+//! | mb | `odor2_no_escape` | Odor2 alone never made it propose escape with the Approach neuron silent (the clean escape Odor1 gives) |
 //! | fb-color | `green_avoided` | the FB flags both green T's as dangerous and neither blue one |
 //! | fb-color | `wideness_pv_low` | the shared wideness PV never exceeded the threshold 2 |
 //! | fb-shape | `upright_avoided` | both upright T's dangerous, neither inverted one |
@@ -19,6 +19,7 @@
 //! | rescue | `targets_found` | every target is in the EB's long-term memory |
 //! | rescue | `targets_reported_within_1m` | every reported position is within 1 m of the target |
 //! | rescue | `odor1_escape_learned` | as for mb |
+//! | eb-homing, rescue | `home_reached` also requires that homing was chosen |
 //! | rescue | `home_reached` | as for eb-homing |
 
 use std::collections::BTreeMap;
@@ -30,6 +31,25 @@ use crate::record::Recording;
 use crate::scenario::{Experiment, Scenario, Shape};
 use crate::sim::{escapes_on, weights};
 use crate::world::World;
+
+/// Robot steps in which one odor alone (the other silent, the punishment neuron silent)
+/// reached the MB: "in a testing phase, the robot will be able to escape when detecting that
+/// odor, before the shock occurs".
+fn alone(
+    steps: &[crate::record::StepRecord],
+    odor: usize,
+) -> impl Iterator<Item = &crate::record::StepRecord> {
+    steps
+        .iter()
+        .filter(move |r| r.mb_spikes[odor] > 0 && r.mb_spikes[1 - odor] == 0 && r.mb_spikes[2] == 0)
+}
+
+/// Of those, the robot steps in which the MB proposed escape.
+fn odor_alone_escapes(steps: &[crate::record::StepRecord], odor: usize) -> usize {
+    alone(steps, odor)
+        .filter(|r| r.mb_reaction == "Escape")
+        .count()
+}
 
 /// Outcomes and metrics of an episode.
 pub fn judge<S: Scalar, const N: usize>(
@@ -72,14 +92,36 @@ pub fn judge<S: Scalar, const N: usize>(
     let homing_from = steps.iter().position(|r| r.behavior == "Homing");
     match s.experiment {
         Experiment::Mb => {
-            o.insert("odor1_escape_learned".into(), escapes_on(brain.mb(), 0));
-            o.insert("odor2_no_escape".into(), !escapes_on(brain.mb(), 1));
-            let before_shock = steps
-                .iter()
-                .filter(|r| r.reason == "Mb" && r.behavior == "Escape")
-                .filter(|r| r.odor[0] > 0.0 && r.punishment == 0.0)
+            // "In a testing phase, the robot will be able to escape when detecting that odor,
+            // before the shock occurs": robot steps in which one odor alone (the punishment
+            // neuron silent) made the MB propose escape.
+            let clean = alone(steps, 1)
+                .filter(|r| r.mb_reaction == "Escape" && r.mb_spikes[5] == 0)
                 .count();
-            m.insert("odor1_escapes_before_shock".into(), before_shock as f64);
+            o.insert(
+                "odor1_escape_learned".into(),
+                odor_alone_escapes(steps, 0) > 0,
+            );
+            o.insert("odor2_no_escape".into(), clean == 0);
+            m.insert("odor1_alone_steps".into(), alone(steps, 0).count() as f64);
+            m.insert(
+                "odor1_alone_escapes".into(),
+                odor_alone_escapes(steps, 0) as f64,
+            );
+            m.insert("odor2_alone_steps".into(), alone(steps, 1).count() as f64);
+            m.insert(
+                "odor2_alone_escapes".into(),
+                odor_alone_escapes(steps, 1) as f64,
+            );
+            m.insert("odor2_alone_clean_escapes".into(), clean as f64);
+            m.insert(
+                "odor1_probe_escape_at_end".into(),
+                f64::from(u8::from(escapes_on(brain.mb(), 0))),
+            );
+            m.insert(
+                "odor2_probe_escape_at_end".into(),
+                f64::from(u8::from(escapes_on(brain.mb(), 1))),
+            );
         }
         Experiment::FbColor => {
             let green_pv = max_pv(0, GREEN as i32, 20);
@@ -137,7 +179,7 @@ pub fn judge<S: Scalar, const N: usize>(
             o.insert("homing_started".into(), homing_from.is_some());
             o.insert(
                 "home_reached".into(),
-                rested_at_home && home_distance <= home_radius_mm + 500.0,
+                homing_from.is_some() && rested_at_home && home_distance <= home_radius_mm + 500.0,
             );
             m.insert("home_distance_mm".into(), home_distance);
             if let Some(h) = homing_from {
@@ -196,10 +238,13 @@ pub fn judge<S: Scalar, const N: usize>(
                 "targets_reported_within_1m".into(),
                 wanted > 0 && rec.reported_targets.len() == wanted && worst <= 1000.0,
             );
-            o.insert("odor1_escape_learned".into(), escapes_on(brain.mb(), 0));
+            o.insert(
+                "odor1_escape_learned".into(),
+                odor_alone_escapes(steps, 0) > 0,
+            );
             o.insert(
                 "home_reached".into(),
-                rested_at_home && home_distance <= home_radius_mm + 500.0,
+                homing_from.is_some() && rested_at_home && home_distance <= home_radius_mm + 500.0,
             );
             m.insert("home_distance_mm".into(), home_distance);
         }

@@ -103,6 +103,8 @@ pub struct StepRecord {
     pub collided: bool,
     /// MB spikes in this step: Odor1, Odor2, punishment, reward, escape, approach.
     pub mb_spikes: [u16; 6],
+    /// The MB's proposal ("Escape", "Approach", "None").
+    pub mb_reaction: String,
     /// Plastic weights after the step: [odor][escape, approach].
     pub weights: [[f64; 2]; 2],
     /// Remembered FB feature values and their punishment values, per feature

@@ -297,6 +297,7 @@ fn run_with<S: Scalar, const N: usize>(
             forward_mm: cmd.forward_mm as i32,
             collided: exec.collided,
             mb_spikes: t.mb_spikes,
+            mb_reaction: format!("{:?}", t.mb_reaction),
             weights: t.mb_weights.map(|row| row.map(q16)),
             fb_values: t
                 .fb_values

@@ -352,11 +352,14 @@ impl World {
             }
             out.seconds += dt;
             if !self.tick_motion(0.0, w) {
+                // The body cannot swing round here: the turn stops, the drive is still tried.
                 out.collided = true;
                 break;
             }
             turned += w * dt;
         }
+        let turn_blocked = out.collided;
+        out.collided = false;
         // Drive.
         let distance = cmd.forward_mm as f64;
         let top = (cmd.speed_mm_s as f64).clamp(0.0, MAX_SPEED);
@@ -384,6 +387,7 @@ impl World {
             driven += v * dt;
         }
         out.driven_mm = driven.abs();
+        out.collided |= turn_blocked;
         if out.collided {
             self.contact = contact::STALL_LEFT
                 | contact::STALL_RIGHT
