@@ -5,8 +5,9 @@
 //!   turns between them, each run `run_increment` longer than the last up to `run_max`
 //!   (`L_{k+1} = min(L_k + dL, L_max)`), reset to the first length on an encounter.
 //! - **Approach**: turn towards the attractive object, drive up to `approach_stop` from it.
-//! - **Escape** (MB or FB): turn away — from the object's bearing when the FB knows it, by
-//!   180° ± a random quarter otherwise — and run for `escape_steps` robot steps.
+//! - **Escape** (MB or FB): turn away — from the object's bearing when the FB knows it; for an
+//!   odor (MB), by 180° ± 45° if the odor grew since the last robot step, straight on if it
+//!   faded (the robot is already moving away) — and run for `escape_steps` robot steps.
 //! - **Homing**: head for `ν + 180°`, drive `min(step, r)`; stop inside the home radius.
 //! - **Obstacle avoidance**: a bumper or stall backs the robot off; a sonar echo closer than
 //!   `avoid` ahead turns it towards the freer side; every drive stops `clearance` short of the

@@ -223,6 +223,8 @@ pub struct Brain<S: Scalar, const N: usize> {
     run_len_mm: u16,
     run_left_mm: u16,
     escape_left: u8,
+    /// The strongest odor level of the last robot step.
+    last_odor: u16,
     /// Robot step of the last visit of each remembered object (0: never).
     visited: [u32; FB_OBJECTS],
     last_drives: [S; N],
@@ -255,6 +257,7 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             run_len_mm: 0,
             run_left_mm: 0,
             escape_left: 0,
+            last_odor: 0,
             visited: [0; FB_OBJECTS],
             last_drives: [S::ZERO; N],
             last_selected: None,
@@ -327,6 +330,7 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
 
         // 5. Behavior.
         let command = self.decide(frame, &pb, &mb_out, bsn_out.winner);
+        self.last_odor = frame.odor.iter().map(|l| l.0).max().unwrap_or(0);
         self.last_drives = drives;
         self.last_selected = bsn_out.winner;
 
@@ -472,7 +476,10 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
                     self.command(away, step, true, Behavior::Escape, Reason::Fb)
                 }
                 None => {
-                    let turn = if was_escaping {
+                    // The odor gives no direction, its change does: while it fades the robot
+                    // is already running away; when it grows, it turns round.
+                    let odor = frame.odor.iter().map(|l| l.0).max().unwrap_or(0);
+                    let turn = if was_escaping || odor < self.last_odor {
                         0
                     } else {
                         i16::MIN.wrapping_add(self.random_turn(8192))
@@ -666,6 +673,7 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             self.run_len_mm as u64,
             self.run_left_mm as u64,
             self.escape_left as u64,
+            self.last_odor as u64,
             self.last_selected.map_or(u64::MAX, |s| s as u64),
         ] {
             d.word(w);
