@@ -8,7 +8,10 @@
 //! - **Escape** (MB or FB): turn away — from the object's bearing when the FB knows it; for an
 //!   odor (MB), by 180° ± 45° if the odor grew since the last robot step, straight on if it
 //!   faded (the robot is already moving away) — and run for `escape_steps` robot steps.
-//! - **Homing**: head for `ν + 180°`, drive `min(step, r)`; stop inside the home radius.
+//! - **Homing**: head for `ν + 180°`, drive `min(step, r)`; stop inside the home radius. A
+//!   danger met on the way home (an escape while homing) sends the next `detour_steps` homing
+//!   steps `detour_angle` to one side of home (the side the sonar finds freer), so that the
+//!   robot goes round it instead of running into it again.
 //! - **Obstacle avoidance**: a bumper or stall backs the robot off; a sonar echo closer than
 //!   `avoid` ahead turns it towards the freer side; every drive stops `clearance` short of the
 //!   nearest echo in its direction.
@@ -84,6 +87,10 @@ pub struct MotionConfig {
     pub revisit_after: u16,
     /// Homing ends within this distance of home, mm [R: 500].
     pub home_radius_mm: u16,
+    /// Robot steps of homing that go round a danger met on the way [R: 4].
+    pub detour_steps: u8,
+    /// How far off the home direction a detour heads, binary angle [R: 70°].
+    pub detour_angle: u16,
     /// A front echo closer than this makes the robot avoid, mm [R: 600].
     pub avoid_mm: u16,
     /// Every drive stops this short of the nearest echo in its direction, mm [R: 400].
@@ -108,6 +115,8 @@ impl Default for MotionConfig {
             approach_stop_mm: 1200,
             revisit_after: 40,
             home_radius_mm: 500,
+            detour_steps: 4,
+            detour_angle: (70 * DEGREE) as u16,
             avoid_mm: 600,
             clearance_mm: 400,
             avoid_turn: (60 * DEGREE) as u16,

@@ -223,6 +223,9 @@ pub struct Brain<S: Scalar, const N: usize> {
     run_len_mm: u16,
     run_left_mm: u16,
     escape_left: u8,
+    /// Robot steps of homing left on a detour round a danger, and to which side.
+    detour_left: u8,
+    detour_left_side: bool,
     /// The strongest odor level of the last robot step.
     last_odor: u16,
     /// Robot step of the last visit of each remembered object (0: never).
@@ -257,6 +260,8 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             run_len_mm: 0,
             run_left_mm: 0,
             escape_left: 0,
+            detour_left: 0,
+            detour_left_side: false,
             last_odor: 0,
             visited: [0; FB_OBJECTS],
             last_drives: [S::ZERO; N],
@@ -469,6 +474,12 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
         if visual.is_some() || odor {
             let was_escaping = self.escape_left > 0;
             self.escape_left = m.escape_steps;
+            // A danger met on the way home: go round it for a few robot steps.
+            let homing = winner.and_then(|j| self.behaviors.get(j)) == Some(&BehaviorKind::Homing);
+            if homing && self.detour_left == 0 {
+                self.detour_left = m.detour_steps;
+                self.detour_left_side = SonarView::new(&frame.sonar_mm).left_is_freer();
+            }
             self.run_left_mm = 0;
             return match visual {
                 Some(s) => {
@@ -519,7 +530,17 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             return self.command(0, 0, false, Behavior::Rest, Reason::Eb);
         }
         let heading = widen(frame.odometry.heading);
-        let turn = self.eb.home_direction().wrapping_sub(heading);
+        let mut target = self.eb.home_direction();
+        if self.detour_left > 0 {
+            self.detour_left -= 1;
+            let side = widen(self.motion.detour_angle);
+            target = if self.detour_left_side {
+                target.wrapping_add(side)
+            } else {
+                target.wrapping_sub(side)
+            };
+        }
+        let turn = target.wrapping_sub(heading);
         // 32-bit binary angle → 16-bit, rounded.
         let turn = (turn.wrapping_add(1 << 15) >> 16) as u16 as i16;
         self.command(turn, r_mm, false, Behavior::Homing, Reason::Bsn)
@@ -673,6 +694,8 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             self.run_len_mm as u64,
             self.run_left_mm as u64,
             self.escape_left as u64,
+            self.detour_left as u64,
+            self.detour_left_side as u64,
             self.last_odor as u64,
             self.last_selected.map_or(u64::MAX, |s| s as u64),
         ] {

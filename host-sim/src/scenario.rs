@@ -314,7 +314,7 @@ fn default_odor_range() -> f64 {
 }
 
 /// What the figures follow.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Figures {
     /// Feature values whose punishment values are plotted (paper Fig. 8).
@@ -327,6 +327,15 @@ pub struct Figures {
 
 fn yes() -> bool {
     true
+}
+
+impl Default for Figures {
+    fn default() -> Self {
+        Figures {
+            watch_pv: Vec::new(),
+            neurons: true,
+        }
+    }
 }
 
 /// A feature value to follow.
