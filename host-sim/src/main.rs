@@ -53,6 +53,22 @@ enum Command {
         #[arg(long, value_enum, default_value = "fixed")]
         arith: Arith,
     },
+    /// Run every scenario of a directory over many seeds and print the success rates as a
+    /// Markdown table (the README's table).
+    Table {
+        /// Seeds, inclusive: A..B.
+        #[arg(long, value_parser = parse_seeds, default_value = "1..100")]
+        seeds: (u64, u64),
+        /// The scenarios directory.
+        #[arg(long, default_value = "scenarios")]
+        dir: PathBuf,
+        /// The brain's arithmetic.
+        #[arg(long, value_enum, default_value = "fixed")]
+        arith: Arith,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+    },
     /// List the scenarios and what each reproduces.
     List {
         /// The scenarios directory.
@@ -147,11 +163,38 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             println!("wrote batch.csv and batch.json to {}", out.display());
             Ok(())
         }
+        Command::Table {
+            seeds,
+            dir,
+            arith,
+            jobs,
+        } => {
+            println!(
+                "| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|"
+            );
+            for path in scenario_files(&dir)? {
+                let s = Scenario::load(&path)?;
+                let (_, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, false);
+                for (name, r) in &report.outcomes {
+                    println!(
+                        "| {} | `{}` | {}/{} | {:.0} % | {:.0}–{:.0} % |",
+                        report.scenario,
+                        name,
+                        r.successes,
+                        r.runs,
+                        100.0 * r.rate,
+                        100.0 * r.ci95_low,
+                        100.0 * r.ci95_high
+                    );
+                }
+            }
+            Ok(())
+        }
         Command::List { dir } => list(&dir),
     }
 }
 
-fn list(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
+fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| format!("{}: {e}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -161,7 +204,11 @@ fn list(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
     if entries.is_empty() {
         return Err(format!("{}: no scenario files (*.toml)", dir.display()).into());
     }
-    for p in entries {
+    Ok(entries)
+}
+
+fn list(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    for p in scenario_files(dir)? {
         match Scenario::load(&p) {
             Ok(s) => println!("{:<32} {}", p.display(), s.reproduces),
             Err(e) => println!("{:<32} (invalid: {e})", p.display()),
