@@ -169,9 +169,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             arith,
             jobs,
         } => {
-            println!(
-                "| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|"
-            );
+            println!("| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|");
             for path in scenario_files(&dir)? {
                 let s = Scenario::load(&path)?;
                 let (_, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, false);
