@@ -371,13 +371,20 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
         }
     }
 
+    /// Whether the FB's learned danger applies to an object: not to a known target, whose
+    /// interest the robot knows a priori (its features may share values with a dangerous
+    /// object's: an upright target T and a punishing upright green T share five of six).
+    fn feared(&self, f: &VisualFeatures) -> bool {
+        self.fb.is_dangerous(f) && self.template_of(f).is_none()
+    }
+
     /// The nearest dangerous object in range, if any.
     fn danger_in_view(&self, frame: &SensorFrame) -> Option<Sighting> {
         frame
             .detections
             .iter()
             .enumerate()
-            .filter(|(_, d)| self.pb.in_range(d) && self.fb.is_dangerous(&d.features))
+            .filter(|(_, d)| self.pb.in_range(d) && self.feared(&d.features))
             .min_by_key(|(_, d)| d.distance_mm)
             .map(|(index, d)| Sighting {
                 index,
@@ -553,7 +560,7 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             .detections
             .iter()
             .filter(|d| self.pb.in_range(d) && self.pb.in_front(d.bearing))
-            .filter(|d| !self.fb.is_dangerous(&d.features))
+            .filter(|d| !self.feared(&d.features))
             .filter(|d| !self.recently_visited(&d.features))
             .filter(|d| !self.is_stored_target(&d.features))
             .min_by_key(|d| d.distance_mm)

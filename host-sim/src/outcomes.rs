@@ -13,13 +13,12 @@
 //! | fb-shape | `colour_pv_low` | no hue PV ever exceeded 2 |
 //! | eb-random | `eb_tracks_truth` | final EB error ≤ 2 % of the path driven + 0.1 m |
 //! | eb-homing | `homing_started` | the BSN chose homing on the low battery |
-//! | eb-homing | `home_reached` | the robot stopped at home (EB) within 1 m of the true home |
+//! | eb-homing | `home_reached` | homing was chosen, and the robot stopped at home (EB) within 1 m of the true home |
 //! | bsn | `single_winner` | from robot step 5 on, one behavior is selected throughout |
 //! | bsn | `winner_correct` | it is the behavior of the largest drive |
 //! | rescue | `targets_found` | every target is in the EB's long-term memory |
 //! | rescue | `targets_reported_within_1m` | every reported position is within 1 m of the target |
 //! | rescue | `odor1_escape_learned` | as for mb |
-//! | eb-homing, rescue | `home_reached` also requires that homing was chosen |
 //! | rescue | `home_reached` | as for eb-homing |
 
 use std::collections::BTreeMap;
@@ -90,6 +89,10 @@ pub fn judge<S: Scalar, const N: usize>(
         .last()
         .is_some_and(|r| r.behavior == "Rest" && r.reason == "Eb");
     let homing_from = steps.iter().position(|r| r.behavior == "Homing");
+    if let Some(h) = homing_from {
+        m.insert("steps_before_homing".into(), h as f64);
+        m.insert("battery_at_homing".into(), steps[h].battery);
+    }
     match s.experiment {
         Experiment::Mb => {
             // "In a testing phase, the robot will be able to escape when detecting that odor,
@@ -182,10 +185,6 @@ pub fn judge<S: Scalar, const N: usize>(
                 homing_from.is_some() && rested_at_home && home_distance <= home_radius_mm + 500.0,
             );
             m.insert("home_distance_mm".into(), home_distance);
-            if let Some(h) = homing_from {
-                m.insert("steps_before_homing".into(), h as f64);
-                m.insert("battery_at_homing".into(), steps[h].battery);
-            }
         }
         Experiment::Bsn => {
             let sel: Vec<_> = steps.iter().skip(4).map(|r| r.selected).collect();
