@@ -10,6 +10,7 @@
 //!    learns from it (§10), a target seen close up is recognised and stored by the ellipsoid
 //!    body;
 //! 5. the behavior is chosen by priority (§12) and parameterised into a [`MotorCommand`];
+//!    an FB escape runs away from all dangerous objects in view at once;
 //! 6. the [`Telemetry`] summarises the step, with a digest of the complete brain state.
 
 use heapless::Vec;
@@ -394,6 +395,25 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             })
     }
 
+    /// The direction (robot frame) away from every dangerous object in view: opposite the sum
+    /// of the unit vectors towards them, each weighted by the inverse of its distance, so that
+    /// a robot between two dangers does not run from one into the other.
+    fn away_from_dangers(&self, frame: &SensorFrame) -> i16 {
+        let (mut x, mut y) = (0i64, 0i64);
+        for d in frame
+            .detections
+            .iter()
+            .filter(|d| self.pb.in_range(d) && self.feared(&d.features))
+        {
+            let (sin, cos) = crate::trig::sin_cos_q30(((d.bearing as i32) as u32) << 16);
+            let w = (1i64 << 20) / (d.distance_mm as i64).max(1);
+            x += cos as i64 * w;
+            y += sin as i64 * w;
+        }
+        let (towards, _) = crate::trig::atan2_hypot(x >> 20, y >> 20);
+        ((towards.wrapping_add(1 << 15) >> 16) as u16 as i16).wrapping_add(i16::MIN)
+    }
+
     fn decide(
         &mut self,
         frame: &SensorFrame,
@@ -489,8 +509,8 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             }
             self.run_left_mm = 0;
             return match visual {
-                Some(s) => {
-                    let away = s.bearing.wrapping_add(i16::MIN);
+                Some(_) => {
+                    let away = self.away_from_dangers(frame);
                     self.command(away, step, true, Behavior::Escape, Reason::Fb)
                 }
                 None => {

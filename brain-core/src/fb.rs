@@ -23,6 +23,13 @@
 //! after one burst, and the robot would then flee everything; counted once per event, the
 //! safe sightings of the other objects keep it low, as in the paper's Fig. 8.
 //!
+//! **Credit by punished share** [R, default]: the increment of a feature value is scaled by the
+//! share of the remembered objects with that value that have punished. A value every object
+//! has (the wideness) gains in proportion to how few of them punish; a value only the
+//! punishing objects have (the green hue) gains the full increment; before other objects have
+//! been met the share is 1 and the credit is the paper's plain +1. This is the "error-driven"
+//! choice MODEL.md §10 offers for the wideness pitfall; `FbCredit::Uniform` is the plain rule.
+//!
 //! The body also keeps the feature vectors of the objects met (bounded), so that the rest of
 //! the brain can tell objects apart (visits, targets).
 
@@ -41,6 +48,16 @@ pub struct FeatureSpec {
     pub tolerance: u16,
     /// The period of a circular feature (360 for hue), 0 for a linear one.
     pub period: u16,
+}
+
+/// How a punishment event's increment is shared among the punished object's features.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FbCredit {
+    /// Every feature gets the full increment.
+    Uniform,
+    /// Each feature value gets the increment times the share of the remembered objects with
+    /// that value that have punished (default).
+    PunishedShare,
 }
 
 /// Fan-shaped-body parameters.
@@ -66,6 +83,8 @@ pub struct FbConfig {
     pub decay: f64,
     /// Punishment level (ten-thousandths) from which a robot step counts as punished [R: 0.05].
     pub punished_from: u16,
+    /// How the increment is shared among the features [R: by punished share].
+    pub credit: FbCredit,
 }
 
 impl Default for FbConfig {
@@ -88,6 +107,7 @@ impl Default for FbConfig {
             escape_threshold: 2.0,
             decay: 0.0,
             punished_from: 500,
+            credit: FbCredit::PunishedShare,
         }
     }
 }
@@ -143,6 +163,10 @@ pub struct FanShapedBody<S: Scalar> {
     keep: Coef<S>,
     values: [[Option<ValueMemory<S>>; FB_VALUES]; FEATURES],
     objects: [Option<[i32; FEATURES]>; FB_OBJECTS],
+    /// Which remembered objects have punished.
+    punishers: [bool; FB_OBJECTS],
+    /// `1/n` for n = 0..=FB_OBJECTS (0 for n = 0).
+    reciprocal: [Coef<S>; FB_OBJECTS + 1],
     punished_before: bool,
 }
 
@@ -160,6 +184,10 @@ impl<S: Scalar> FanShapedBody<S> {
             keep: Coef::new(1.0 - cfg.decay),
             values: [[None; FB_VALUES]; FEATURES],
             objects: [None; FB_OBJECTS],
+            punishers: [false; FB_OBJECTS],
+            reciprocal: core::array::from_fn(|n| {
+                Coef::new(if n == 0 { 0.0 } else { 1.0 / n as f64 })
+            }),
             punished_before: false,
         }
     }
@@ -239,14 +267,20 @@ impl<S: Scalar> FanShapedBody<S> {
         let punished = punishment >= self.cfg.punished_from;
         let mut touched = [[false; FB_VALUES]; FEATURES];
         for (n, f) in in_view.iter().enumerate() {
-            if self.remember(f).1 {
+            let (index, new) = self.remember(f);
+            if new {
                 update.new_objects += 1;
+            }
+            let blamed = punished && !self.punished_before && Some(n) == nearest;
+            if blamed && let Some(i) = index {
+                self.punishers[i] = true;
             }
             for (k, &value) in f.to_array().iter().enumerate() {
                 let slot = self.find_or_store(k, value);
                 if punished {
-                    if !self.punished_before && Some(n) == nearest {
-                        self.raise(k, slot);
+                    if blamed {
+                        let inc = self.credit(k, value);
+                        self.raise(k, slot, inc);
                         update.punishment_event = true;
                     }
                 } else if !touched[k][slot] {
@@ -272,11 +306,36 @@ impl<S: Scalar> FanShapedBody<S> {
         update
     }
 
-    fn raise(&mut self, k: usize, slot: usize) {
+    /// The increment a punishment event gives value `value` of feature `k`.
+    fn credit(&self, k: usize, value: i32) -> S {
+        if self.cfg.credit == FbCredit::Uniform {
+            return self.increment;
+        }
+        let tol = self.cfg.features[k].tolerance as i32;
+        let (mut with, mut punishing) = (0usize, 0usize);
+        for (o, &p) in self.objects.iter().zip(&self.punishers) {
+            if let Some(o) = o
+                && self.cfg.feature_distance(k, o[k], value) <= tol
+            {
+                with += 1;
+                punishing += usize::from(p);
+            }
+        }
+        if with == 0 {
+            return self.increment;
+        }
+        let mut sum = S::ZERO;
+        for _ in 0..punishing {
+            sum += self.increment;
+        }
+        self.reciprocal[with] * sum
+    }
+
+    fn raise(&mut self, k: usize, slot: usize, increment: S) {
         if let Some(m) = &mut self.values[k][slot] {
-            m.pv += self.increment;
+            m.pv += increment;
             if m.pv > self.jump_above {
-                m.pv = m.pv.max_of(self.jump_to);
+                m.pv = self.jump_to;
             }
         }
     }
@@ -330,6 +389,7 @@ impl<S: Scalar> FanShapedBody<S> {
                 None => g(u64::MAX),
             }
         }
+        self.punishers.iter().for_each(|&p| g(u64::from(p)));
         g(u64::from(self.punished_before));
     }
 }

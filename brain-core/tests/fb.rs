@@ -121,9 +121,12 @@ fn upright_t_punished_with_colour_neutral_the_centre_of_gravity_separates_them()
 
 #[test]
 fn counting_every_punished_step_would_flee_everything() {
-    // The pitfall of MODEL.md §10, shown on the same sequence: one increment per punished
-    // robot step lifts the shared wideness onto the plateau.
-    let mut fb = FanShapedBody::<f64>::new(&FbConfig::default());
+    // The pitfall of MODEL.md §10, shown on the same sequence with the plain credit: one
+    // increment per punished robot step lifts the shared wideness onto the plateau.
+    let mut fb = FanShapedBody::<f64>::new(&FbConfig {
+        credit: brain_core::fb::FbCredit::Uniform,
+        ..FbConfig::default()
+    });
     let mut wide_max = 0.0f64;
     for _ in 0..6 {
         for object in [BLUE_INVERTED_T, GREEN_T, BLUE_T, GREEN_INVERTED_T] {
