@@ -461,6 +461,12 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
                 } else {
                     -(m.avoid_turn as i16)
                 };
+                // An obstacle on the way home: the next homing steps go round it, on the
+                // side the robot turns to.
+                if desired.behavior == Behavior::Homing {
+                    self.detour_left = m.detour_steps;
+                    self.detour_left_side = turn > 0;
+                }
                 cmd = self.command(
                     turn,
                     cmd.forward_mm as i32,
