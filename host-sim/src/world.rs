@@ -129,6 +129,9 @@ pub struct World {
     sensors: crate::scenario::Sensors,
     contact: u8,
     rng: Xoshiro256PlusPlus,
+    /// Distance the robot may still move before its bounding circle can touch anything: no
+    /// collision test is needed until it is used up.
+    free_mm: f64,
 }
 
 fn uniform(rng: &mut Xoshiro256PlusPlus) -> f64 {
@@ -223,6 +226,7 @@ impl World {
             sensors: s.sensors.clone(),
             contact: 0,
             rng,
+            free_mm: 0.0,
         }
     }
 
@@ -234,6 +238,7 @@ impl World {
     /// Moves the robot (tests and scripted starts); no collision check.
     pub fn set_pose(&mut self, p: Pose) {
         self.pose = p;
+        self.free_mm = 0.0;
     }
 
     /// Home.
@@ -310,6 +315,26 @@ impl World {
     }
 
     /// One tick of motion at (v mm/s, ω rad/s); false if it would collide (not taken).
+    /// The radius of the circle round the robot's centre that holds its body.
+    fn body_radius() -> f64 {
+        (BODY_LENGTH_MM / 2.0).hypot(BODY_WIDTH_MM / 2.0)
+    }
+
+    /// The distance from `p` to the nearest wall, box or object surface, less the body
+    /// radius: how far the robot can move in any way (turns included) without touching.
+    fn clearance(&self, p: &Pose) -> f64 {
+        let mut d = p.x.min(p.y).min(self.width - p.x).min(self.height - p.y);
+        for b in &self.boxes {
+            let dx = (b[0] - p.x).max(p.x - b[2]).max(0.0);
+            let dy = (b[1] - p.y).max(p.y - b[3]).max(0.0);
+            d = d.min(dx.hypot(dy));
+        }
+        for o in &self.objects {
+            d = d.min((o.x - p.x).hypot(o.y - p.y) - o.radius);
+        }
+        d - Self::body_radius()
+    }
+
     fn tick_motion(&mut self, v: f64, w: f64) -> bool {
         let dt = self.tick;
         let th = self.pose.th + w * dt;
@@ -319,8 +344,14 @@ impl World {
             y: self.pose.y + v * dt * libm::sin(mid),
             th: wrap(th),
         };
-        if self.collides(&next) {
-            return false;
+        // The exact test only where the bounding circle may touch something; elsewhere no
+        // tick can collide (same trajectory, fewer tests).
+        self.free_mm -= (v * dt).abs();
+        if self.free_mm <= 0.0 {
+            if self.collides(&next) {
+                return false;
+            }
+            self.free_mm = self.clearance(&next);
         }
         self.pose = next;
         self.odometry_step(v * dt, w * dt);
