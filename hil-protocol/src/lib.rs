@@ -1,15 +1,45 @@
 //! # hil-protocol
 //!
-//! The wire between `host-sim` and the brain core running as firmware: messages, versioned
-//! handshake, CRC-checked COBS framing and a streaming decoder. `no_std`, no allocation.
+//! The wire between `host-sim` and the brain core running as Cortex-M firmware over a serial
+//! line: the messages ([`HostMsg`], [`CoreMsg`]), a versioned handshake ([`PROTOCOL_VERSION`],
+//! [`SCHEMA`], [`check_hello`]), CRC-checked COBS framing ([`encode`]) and a streaming,
+//! resynchronising decoder ([`Decoder`]). `no_std`, no allocation, no `unsafe`.
 //!
-//! Only the protocol version exists so far; the messages follow with the firmware link.
+//! # A frame on the wire
+//! ```text
+//! COBS( postcard(message) ‖ CRC-32C(postcard(message)) as 4 little-endian bytes ) ‖ 0x00
+//! ```
+//! postcard is not self-describing: struct fields go in declaration order, integers as
+//! varints (signed ones zigzagged), enum variants as varint indices. Message enums are
+//! therefore **append-only**: never reorder, remove or insert variants, only add at the end,
+//! and bump [`PROTOCOL_VERSION`] when any message changes (see [`LAYOUT`]).
+//!
+//! # A session
+//! 1. The host opens the port, sends a lone [`DELIMITER`] (flushes line noise in the core's
+//!    decoder), then [`HostMsg::Hello`].
+//! 2. The core answers [`CoreMsg::HelloAck`] — or [`CoreMsg::Error`] with
+//!    [`ErrorCode::VersionMismatch`] / [`ErrorCode::SchemaMismatch`] when [`check_hello`]
+//!    fails; the host checks the ack with [`check_hello_ack`].
+//! 3. [`HostMsg::Configure`] builds the brain; every [`HostMsg::Sensors`] is answered with one
+//!    [`CoreMsg::Command`].
 #![no_std]
 #![forbid(unsafe_code)]
 
-/// Version of the wire protocol; a host and a core with different versions refuse each other
-/// at the handshake.
-pub const PROTOCOL_VERSION: u16 = 0;
+mod decoder;
+mod frame;
+mod handshake;
+mod msg;
 
-/// The brain-core version this protocol crate was built against, for the handshake.
+pub use decoder::{Decoder, DecoderStats, FrameDecoder, FrameError};
+pub use frame::{
+    CRC, CRC_LEN, DELIMITER, EncodeError, MAX_CORE_PAYLOAD, MAX_DECODED, MAX_FRAME,
+    MAX_HOST_PAYLOAD, MAX_PAYLOAD, MAX_SENSOR_FRAME, MAX_TELEMETRY, cobs_max_len, encode,
+};
+pub use handshake::{
+    LAYOUT, Mismatch, PROTOCOL_VERSION, SCHEMA, Version, check_hello, check_hello_ack, fnv1a,
+};
+pub use msg::{CoreMsg, ErrorCode, HostMsg, MAX_REPORT, Preset, QueryKind};
+
+/// The brain-core version this protocol crate was built against (informational; the
+/// handshake compares [`PROTOCOL_VERSION`] and [`SCHEMA`]).
 pub const CORE_VERSION: &str = brain_core::VERSION;

@@ -1,8 +1,8 @@
 //! Project chores, run as `cargo xtask <command>` (an alias in `.cargo/config.toml`).
 //!
 //! - `test`: everything CI checks — formatting, clippy, the workspace tests in debug *and*
-//!   release (`fixed` checks overflow only in debug), `brain-core` built for `thumbv6m-none-eabi`
-//!   and `thumbv7m-none-eabi`, and the firmware built and booted under QEMU. Ends with one line
+//!   release (`fixed` checks overflow only in debug), `brain-core` and `hil-protocol` built for
+//!   `thumbv6m-none-eabi` and `thumbv7m-none-eabi`, and the firmware built and booted under QEMU. Ends with one line
 //!   `tests: N passed, N failed` that sums every `cargo test` result.
 //! - `firmware`: build the firmware and boot it under QEMU (`lm3s6965evb`).
 //!
@@ -181,8 +181,17 @@ fn test() -> Result<(), String> {
         ensure_targets(&CORE_TARGETS)?;
         for target in CORE_TARGETS {
             run(
-                &format!("brain-core for {target}"),
-                cargo().args(["build", "-p", "brain-core", "--release", "--target", target]),
+                &format!("brain-core and hil-protocol for {target}"),
+                cargo().args([
+                    "build",
+                    "-p",
+                    "brain-core",
+                    "-p",
+                    "hil-protocol",
+                    "--release",
+                    "--target",
+                    target,
+                ]),
             )?;
         }
         firmware_checks()?;

@@ -1,0 +1,86 @@
+//! MAX_FRAME holds the largest message of either direction, and the computed payload bounds
+//! are exact.
+
+mod common;
+
+use common::*;
+use hil_protocol::{
+    CRC_LEN, CoreMsg, HostMsg, MAX_CORE_PAYLOAD, MAX_DECODED, MAX_FRAME, MAX_HOST_PAYLOAD,
+    MAX_PAYLOAD, cobs_max_len,
+};
+
+fn payload_len<M: serde::Serialize>(msg: &M) -> usize {
+    let mut buf = [0u8; 4096];
+    postcard::to_slice(msg, &mut buf).unwrap().len()
+}
+
+#[test]
+fn largest_messages_fit_in_max_frame() {
+    let sensors = HostMsg::Sensors(largest_sensor_frame());
+    let command = CoreMsg::Command(largest_motor_command(), largest_telemetry());
+
+    // The computed bounds are the real worst cases (not just upper bounds).
+    assert_eq!(payload_len(&sensors), MAX_HOST_PAYLOAD);
+    assert_eq!(payload_len(&command), MAX_CORE_PAYLOAD);
+    assert_eq!(MAX_PAYLOAD, MAX_CORE_PAYLOAD.max(MAX_HOST_PAYLOAD));
+    assert_eq!(MAX_DECODED, MAX_PAYLOAD + CRC_LEN);
+
+    let sensors_frame = frame_of(&sensors).len();
+    let command_frame = frame_of(&command).len();
+    println!(
+        "MAX_FRAME {MAX_FRAME}; largest HostMsg: payload {MAX_HOST_PAYLOAD}, frame \
+         {sensors_frame}; largest CoreMsg: payload {MAX_CORE_PAYLOAD}, frame {command_frame}"
+    );
+    assert!(sensors_frame <= MAX_FRAME);
+    assert!(command_frame <= MAX_FRAME);
+    assert!(command_frame + 2 >= MAX_FRAME, "MAX_FRAME is tight");
+}
+
+#[test]
+fn no_message_exceeds_the_bounds() {
+    for (name, msg) in host_samples() {
+        assert!(payload_len(&msg) <= MAX_HOST_PAYLOAD, "{name}");
+        assert!(frame_of(&msg).len() <= MAX_FRAME, "{name}");
+    }
+    for (name, msg) in core_samples() {
+        assert!(payload_len(&msg) <= MAX_CORE_PAYLOAD, "{name}");
+        assert!(frame_of(&msg).len() <= MAX_FRAME, "{name}");
+    }
+}
+
+#[test]
+fn cobs_bound_holds_for_zero_free_data() {
+    // Zero-free data is COBS's worst case; the encoder never exceeds the bound.
+    for n in [
+        0usize,
+        1,
+        4,
+        253,
+        254,
+        255,
+        507,
+        508,
+        509,
+        MAX_DECODED - CRC_LEN,
+    ] {
+        let data = vec![0xA5u8; n];
+        // A [u8] serialized by postcard as a tuple of bytes has no length prefix.
+        let mut buf = vec![0u8; 2 * n + 16];
+        let frame = hil_protocol::encode(&Bytes(&data), &mut buf).unwrap();
+        // The frame holds n payload bytes + CRC, COBS'd, + delimiter.
+        assert!(frame.len() <= cobs_max_len(n + CRC_LEN) + 1, "n = {n}");
+    }
+}
+
+struct Bytes<'a>(&'a [u8]);
+
+impl serde::Serialize for Bytes<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTuple;
+        let mut t = s.serialize_tuple(self.0.len())?;
+        for b in self.0 {
+            t.serialize_element(b)?;
+        }
+        t.end()
+    }
+}
