@@ -1,22 +1,31 @@
 //! flybrain firmware for the QEMU `lm3s6965evb` board (Cortex-M3, `thumbv7m-none-eabi`).
 //!
-//! What it does now: a boot self-check of the brain-core mushroom bodies. It runs one robot
-//! step of `MushroomBody<Fixed>` with full punishment and no odor, checks that the network
-//! proposes `Reaction::Escape`, prints one fixed line over semihosting and exits QEMU with
-//! success or failure. A panic also exits QEMU with failure.
+//! Default build: the `hil-protocol` server on UART0. It decodes [`hil_protocol::HostMsg`]
+//! frames, runs a `brain_core::Brain<Fixed, N>` built from the preset the host configures and
+//! answers with [`hil_protocol::CoreMsg`] frames (see [`server`]). It never exits by itself;
+//! a panic exits QEMU with failure over semihosting (nothing goes out on the UART then).
 //!
-//! Not yet here: the UART protocol to the host, defmt logging and the fail-safe.
+//! `--features selfcheck`: the boot self-check of the mushroom bodies instead (one robot step
+//! of `MushroomBody<Fixed>` with full punishment and no odor must propose `Escape`; one line
+//! over semihosting, exit code 0 or 1).
+//!
+//! Not here yet: defmt logging and a fail-safe (see the README).
 #![no_std]
 #![no_main]
 
-use brain_core::{Fixed, MbConfig, MbInput, MushroomBody, Reaction, Scalar};
+// The self-check does not use the UART.
+#[cfg_attr(feature = "selfcheck", allow(dead_code, unused_imports))]
+mod board;
+#[cfg(not(feature = "selfcheck"))]
+mod server;
+
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
-// Links the board's interrupt vector (and its `memory.x`).
-use lm3s6965 as _;
 
 /// One robot step with punishment and no odor must make the mushroom bodies escape.
+#[cfg(feature = "selfcheck")]
 fn mb_self_check() -> bool {
+    use brain_core::{Fixed, MbConfig, MbInput, MushroomBody, Reaction, Scalar};
     let mut mb = MushroomBody::<Fixed>::new(&MbConfig::default());
     let input = MbInput {
         odor: [Fixed::ZERO; 2],
@@ -35,6 +44,8 @@ fn host_print(line: &str) {
     }
 }
 
+/// The self-check: prints one line and exits QEMU.
+#[cfg(feature = "selfcheck")]
 #[entry]
 fn main() -> ! {
     if mb_self_check() {
@@ -50,7 +61,23 @@ fn main() -> ! {
     }
 }
 
-/// Exits QEMU with failure; prints a fixed line only, to keep `core::fmt` out of the image.
+/// The protocol server: polls UART0 and answers every complete frame.
+#[cfg(not(feature = "selfcheck"))]
+#[entry]
+fn main() -> ! {
+    // cortex-m-rt turns this into a `&'static mut` (safe: `main` runs once). The server,
+    // brain included, lives in .bss instead of on the stack.
+    static mut SERVER: server::Server = server::Server::new();
+    board::init();
+    loop {
+        if let Some(byte) = board::read_byte() {
+            SERVER.on_byte(byte, board::write_all);
+        }
+    }
+}
+
+/// Exits QEMU with failure; prints a fixed line over semihosting only (never on the UART,
+/// which carries binary frames), to keep `core::fmt` out of the image.
 #[panic_handler]
 fn panic(_info: &core::panic::PanicInfo) -> ! {
     host_print("flybrain firmware: panic\n");

@@ -9,6 +9,7 @@
 //! | [`scenario`] | scenario files (TOML) and their validation |
 //! | [`world`] | arena, P3-AT physics, sonar, odometry error, virtual sensors, battery |
 //! | [`sim`] | one episode: sense, step the brain, act, record |
+//! | [`link`] | the brain on the firmware under QEMU, over `hil-protocol` |
 //! | [`outcomes`] | the paper's expected results, judged per episode |
 //! | [`record`] | the recorded data |
 //! | [`output`] | config.toml, steps.csv, neurons.csv, summary.json |
@@ -17,6 +18,7 @@
 
 pub mod batch;
 pub mod figures;
+pub mod link;
 pub mod outcomes;
 pub mod output;
 pub mod record;

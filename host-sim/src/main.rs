@@ -35,6 +35,11 @@ enum Command {
         /// Do not record every network step (no neurons.csv, no potential figures).
         #[arg(long)]
         no_neurons: bool,
+        /// Where the brain runs: `inproc` (this process), or `qemu[:ELF]` (the firmware under
+        /// QEMU, default image firmware/target/thumbv7m-none-eabi/release/flybrain-firmware;
+        /// an in-process twin checks every robot step's state digest).
+        #[arg(long, default_value = "inproc", value_parser = parse_link)]
+        link: LinkChoice,
     },
     /// Run many seeds in parallel and write success rates and means.
     Batch {
@@ -77,6 +82,23 @@ enum Command {
     },
 }
 
+#[derive(Clone, Debug)]
+enum LinkChoice {
+    InProcess,
+    Qemu(PathBuf),
+}
+
+fn parse_link(s: &str) -> Result<LinkChoice, String> {
+    match s {
+        "inproc" => Ok(LinkChoice::InProcess),
+        "qemu" => Ok(LinkChoice::Qemu(host_sim::link::default_image())),
+        _ => match s.strip_prefix("qemu:") {
+            Some(p) if !p.is_empty() => Ok(LinkChoice::Qemu(PathBuf::from(p))),
+            _ => Err(format!("a link is inproc, qemu or qemu:ELF, not {s:?}")),
+        },
+    }
+}
+
 fn parse_seeds(s: &str) -> Result<(u64, u64), String> {
     let (a, b) = s
         .split_once("..")
@@ -113,14 +135,24 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             seed,
             arith,
             no_neurons,
+            link,
         } => {
             let s = Scenario::load(&scenario)?;
-            let opts = RunOptions {
+            let mut opts = RunOptions {
                 seed: seed.unwrap_or(s.seed),
                 arith,
                 neurons: !no_neurons && s.figures.neurons,
             };
-            let ep = run(&s, opts);
+            let ep = match link {
+                LinkChoice::InProcess => run(&s, opts),
+                LinkChoice::Qemu(image) => {
+                    if arith != Arith::Fixed {
+                        return Err("the firmware computes in fixed point: --arith fixed".into());
+                    }
+                    opts.neurons = false;
+                    host_sim::sim::run_on_firmware(&s, opts.seed, &image)?
+                }
+            };
             let files = write_run(&out, &s, &opts, &ep)?;
             println!(
                 "{} (seed {}, {}): {} robot steps",

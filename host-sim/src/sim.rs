@@ -10,6 +10,11 @@ use brain_core::{
 };
 use serde::Serialize;
 
+use std::path::Path;
+
+use hil_protocol::Preset;
+
+use crate::link::{LinkError, QemuLink};
 use crate::record::{ArenaSketch, NeuronSample, ObjectSketch, Recording, StepRecord};
 use crate::scenario::{Effect, Experiment, Scenario, Shape};
 use crate::world::{World, wrap};
@@ -114,13 +119,55 @@ fn apply_common(
     }
 }
 
-/// Runs one episode of a scenario.
+/// Runs one episode of a scenario, the brain in-process.
 pub fn run(s: &Scenario, opts: RunOptions) -> Episode {
-    match (s.experiment, opts.arith) {
-        (Experiment::Bsn, Arith::Fixed) => run_with::<Fixed, 4>(s, opts, bsn_config(s)),
-        (Experiment::Bsn, Arith::F64) => run_with::<f64, 4>(s, opts, bsn_config(s)),
-        (_, Arith::Fixed) => run_with::<Fixed, 2>(s, opts, brain_config_2(s)),
-        (_, Arith::F64) => run_with::<f64, 2>(s, opts, brain_config_2(s)),
+    let episode = match (s.experiment, opts.arith) {
+        (Experiment::Bsn, Arith::Fixed) => run_with::<Fixed, 4>(s, opts, bsn_config(s), None),
+        (Experiment::Bsn, Arith::F64) => run_with::<f64, 4>(s, opts, bsn_config(s), None),
+        (_, Arith::Fixed) => run_with::<Fixed, 2>(s, opts, brain_config_2(s), None),
+        (_, Arith::F64) => run_with::<f64, 2>(s, opts, brain_config_2(s), None),
+    };
+    // Without a link nothing can fail.
+    episode.unwrap_or_else(|e| unreachable!("in-process episode: {e}"))
+}
+
+/// The firmware preset a scenario's brain is.
+pub fn preset(s: &Scenario) -> Preset {
+    match s.experiment {
+        Experiment::Mb => Preset::Olfactory,
+        Experiment::FbColor | Experiment::FbShape => Preset::Visual,
+        Experiment::EbRandom | Experiment::EbHoming => Preset::Ellipsoid,
+        Experiment::Rescue => Preset::Rescue,
+        Experiment::Bsn => Preset::BsnTest,
+    }
+}
+
+/// Runs one episode with the brain on the firmware under QEMU: the firmware's commands drive
+/// the robot, and an in-process twin (fixed point, same seed) checks every robot step's state
+/// digest — the metric `firmware_digest_mismatches` and the outcome `firmware_bit_identical`.
+pub fn run_on_firmware(s: &Scenario, seed: u64, image: &Path) -> Result<Episode, LinkError> {
+    let opts = RunOptions {
+        seed,
+        arith: Arith::Fixed,
+        neurons: false,
+    };
+    let p = preset(s);
+    let same_as_preset = match p {
+        Preset::BsnTest => bsn_config(s) == BrainConfig::<4>::bsn_test(),
+        Preset::Olfactory => brain_config_2(s) == BrainConfig::olfactory(),
+        Preset::Visual => brain_config_2(s) == BrainConfig::visual(),
+        Preset::Ellipsoid => brain_config_2(s) == BrainConfig::ellipsoid(),
+        Preset::Rescue => brain_config_2(s) == BrainConfig::rescue(),
+    };
+    if !same_as_preset {
+        return Err(LinkError::Unexpected(format!(
+            "the scenario's [brain] overrides change the {p:?} preset; the firmware knows only the presets"
+        )));
+    }
+    let mut link = QemuLink::start(image, p, seed)?;
+    match p {
+        Preset::BsnTest => run_with::<Fixed, 4>(s, opts, bsn_config(s), Some(&mut link)),
+        _ => run_with::<Fixed, 2>(s, opts, brain_config_2(s), Some(&mut link)),
     }
 }
 
@@ -243,7 +290,9 @@ fn run_with<S: Scalar, const N: usize>(
     s: &Scenario,
     opts: RunOptions,
     cfg: BrainConfig<N>,
-) -> Episode {
+    mut link: Option<&mut QemuLink>,
+) -> Result<Episode, LinkError> {
+    let mut mismatches = 0u32;
     let mut world = World::new(s, opts.seed);
     let mut brain = Brain::<S, N>::new(&cfg, opts.seed);
     let mut rec = NeuronRecorder {
@@ -264,7 +313,14 @@ fn run_with<S: Scalar, const N: usize>(
         rec.bsn_index = 0;
         let out = brain.step_observed(&frame, &mut rec);
         let t = &out.telemetry;
-        let cmd = out.command;
+        let cmd = match link.as_deref_mut() {
+            Some(l) => {
+                let (remote, telemetry) = l.step(&frame)?;
+                mismatches += u32::from(telemetry.digest != t.digest || remote != out.command);
+                remote
+            }
+            None => out.command,
+        };
         let (tx, ty) = world.true_in_odometry_frame();
         let eb = brain.eb();
         let (ex, ey) = eb.position();
@@ -351,7 +407,16 @@ fn run_with<S: Scalar, const N: usize>(
         reported_targets,
         watched_pvs,
     };
-    let (outcomes, metrics) = crate::outcomes::judge(s, &recording, &brain, &world, home_radius);
+    let (mut outcomes, mut metrics) =
+        crate::outcomes::judge(s, &recording, &brain, &world, home_radius);
+    if let Some(l) = link {
+        let remote = l.report()?;
+        outcomes.insert(
+            "firmware_bit_identical".into(),
+            mismatches == 0 && remote.as_slice() == brain.report(),
+        );
+        metrics.insert("firmware_digest_mismatches".into(), mismatches as f64);
+    }
     let summary = Summary {
         scenario: s.experiment.name().into(),
         seed: opts.seed,
@@ -360,7 +425,7 @@ fn run_with<S: Scalar, const N: usize>(
         outcomes,
         metrics,
     };
-    Episode { recording, summary }
+    Ok(Episode { recording, summary })
 }
 
 /// Whether a probe says the MB escapes on that odor alone.

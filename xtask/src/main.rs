@@ -4,7 +4,8 @@
 //!   release (`fixed` checks overflow only in debug), `brain-core` and `hil-protocol` built for
 //!   `thumbv6m-none-eabi` and `thumbv7m-none-eabi`, and the firmware built and booted under QEMU. Ends with one line
 //!   `tests: N passed, N failed` that sums every `cargo test` result.
-//! - `firmware`: build the firmware and boot it under QEMU (`lm3s6965evb`).
+//! - `firmware`: build the firmware and run scenario episodes on it under QEMU
+//!   (`lm3s6965evb`), checking them against the in-process brain.
 //!
 //! Missing rustup targets are added; a missing `qemu-system-arm` is reported with the command
 //! that installs it.
@@ -12,14 +13,11 @@
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
-use std::time::{Duration, Instant};
 
 /// Targets `brain-core` must build for (Cortex-M0/M0+ and Cortex-M3).
 const CORE_TARGETS: [&str; 2] = ["thumbv6m-none-eabi", "thumbv7m-none-eabi"];
 /// Target of the QEMU firmware.
 const FIRMWARE_TARGET: &str = "thumbv7m-none-eabi";
-/// Longest a firmware boot under QEMU may take.
-const QEMU_TIMEOUT: Duration = Duration::from_secs(120);
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -46,7 +44,7 @@ fn usage() -> &'static str {
      \n\
      commands:\n  \
        test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU\n  \
-       firmware   build the firmware and boot it under QEMU (lm3s6965evb)"
+       firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb)"
 }
 
 fn root() -> PathBuf {
@@ -81,12 +79,19 @@ struct Totals {
     failed: u64,
 }
 
-/// Runs `cargo test` with `args`, echoing its output and adding up its result lines.
-fn cargo_test(what: &str, args: &[&str], totals: &mut Totals) -> Result<(), String> {
+/// Runs `cargo test` with `args` and environment `env`, echoing its output and adding up its
+/// result lines.
+fn cargo_test_env(
+    what: &str,
+    args: &[&str],
+    env: &[(&str, &str)],
+    totals: &mut Totals,
+) -> Result<(), String> {
     println!("xtask: {what}");
     let mut child = cargo()
         .arg("test")
         .args(args)
+        .envs(env.iter().copied())
         .stdout(Stdio::piped())
         .spawn()
         .map_err(|e| format!("{what}: cannot start: {e}"))?;
@@ -172,10 +177,21 @@ fn test() -> Result<(), String> {
                 "warnings",
             ]),
         )?;
-        cargo_test("cargo test (debug)", &["--workspace"], &mut totals)?;
-        cargo_test(
+        // The firmware image first: the integration tests run it under QEMU.
+        firmware_checks()?;
+        firmware_build()?;
+        qemu_available()?;
+        let require = [("FLYBRAIN_REQUIRE_QEMU", "1")];
+        cargo_test_env(
+            "cargo test (debug)",
+            &["--workspace"],
+            &require,
+            &mut totals,
+        )?;
+        cargo_test_env(
             "cargo test (release)",
             &["--workspace", "--release"],
+            &require,
             &mut totals,
         )?;
         ensure_targets(&CORE_TARGETS)?;
@@ -194,8 +210,7 @@ fn test() -> Result<(), String> {
                 ]),
             )?;
         }
-        firmware_checks()?;
-        firmware()
+        Ok(())
     })();
     println!("tests: {} passed, {} failed", totals.passed, totals.failed);
     outcome
@@ -219,12 +234,15 @@ fn firmware_checks() -> Result<(), String> {
     )
 }
 
-fn firmware() -> Result<(), String> {
+fn firmware_build() -> Result<(), String> {
     ensure_targets(&[FIRMWARE_TARGET])?;
     run(
         "firmware: cargo build --release",
         firmware_cargo().args(["build", "--release"]),
-    )?;
+    )
+}
+
+fn qemu_available() -> Result<(), String> {
     if Command::new("qemu-system-arm")
         .arg("--version")
         .stdout(Stdio::null())
@@ -233,27 +251,21 @@ fn firmware() -> Result<(), String> {
     {
         return Err("qemu-system-arm is not installed: apt-get install qemu-system-arm".into());
     }
-    println!("xtask: firmware: boot under QEMU (lm3s6965evb)");
-    let mut child = firmware_cargo()
-        .args(["run", "--release"])
-        .spawn()
-        .map_err(|e| format!("firmware: cannot start QEMU: {e}"))?;
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().map_err(|e| e.to_string())? {
-            return if status.success() {
-                Ok(())
-            } else {
-                Err(format!("firmware under QEMU: failed ({status})"))
-            };
-        }
-        if start.elapsed() > QEMU_TIMEOUT {
-            let _ = child.kill();
-            return Err(format!(
-                "firmware under QEMU: no exit within {} s",
-                QEMU_TIMEOUT.as_secs()
-            ));
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    Ok(())
+}
+
+/// Builds the firmware image and runs whole scenario episodes on it under QEMU against the
+/// in-process brain (`tests/tests/firmware.rs`).
+fn firmware() -> Result<(), String> {
+    firmware_build()?;
+    qemu_available()?;
+    let mut totals = Totals::default();
+    cargo_test_env(
+        "firmware under QEMU: episodes bit-identical to the in-process brain",
+        &["--release", "-p", "flybrain-tests", "--test", "firmware"],
+        &[("FLYBRAIN_REQUIRE_QEMU", "1")],
+        &mut totals,
+    )?;
+    println!("tests: {} passed, {} failed", totals.passed, totals.failed);
+    Ok(())
 }

@@ -1,0 +1,113 @@
+//! TI LM3S6965 (QEMU `lm3s6965evb`): UART0, a PL011 at `0x4000_C000`, polled, 115 200 8N1.
+//!
+//! The init follows the data sheet as on silicon (clock gating, pin mux, baud-rate divisors,
+//! enables) although QEMU checks none of it and ignores the baud rate.
+
+use core::ptr::{read_volatile, write_volatile};
+
+// Links the device crate: its interrupt vector and `memory.x`.
+use ::lm3s6965 as _;
+
+/// Core clock the baud-rate divisors are computed for: the 12 MHz main oscillator, no PLL
+/// (the reset clock of the board; QEMU's default too). At 50 MHz (PLL) use
+/// [`CLOCK_HZ_PLL`] instead.
+pub const CLOCK_HZ: u32 = 12_000_000;
+
+/// The core clock with the PLL at 50 MHz (for reference: IBRD 27, FBRD 8).
+#[allow(dead_code)]
+pub const CLOCK_HZ_PLL: u32 = 50_000_000;
+
+/// Line speed.
+pub const BAUD: u32 = 115_200;
+
+const UART0: usize = 0x4000_C000;
+const DR: usize = UART0;
+const FR: usize = UART0 + 0x018;
+const IBRD: usize = UART0 + 0x024;
+const FBRD: usize = UART0 + 0x028;
+const LCRH: usize = UART0 + 0x02C;
+const CR: usize = UART0 + 0x030;
+
+/// FR: UART busy transmitting.
+const FR_BUSY: u32 = 1 << 3;
+/// FR: receive FIFO empty.
+const FR_RXFE: u32 = 1 << 4;
+/// FR: transmit FIFO full.
+const FR_TXFF: u32 = 1 << 5;
+
+/// LCRH: 8 data bits (WLEN = 0b11), FIFOs on; no parity, one stop bit.
+const LCRH_8N1_FIFO: u32 = (0b11 << 5) | (1 << 4);
+/// CR: UARTEN | TXE | RXE.
+const CR_ENABLE: u32 = (1 << 0) | (1 << 8) | (1 << 9);
+
+// System control: run-mode clock gating (RCGC1 bit 0 = UART0, RCGC2 bit 0 = GPIO port A).
+const RCGC1: usize = 0x400F_E104;
+const RCGC2: usize = 0x400F_E108;
+// GPIO port A: PA0 = U0Rx, PA1 = U0Tx as the alternate function, digital enable.
+const GPIOA: usize = 0x4000_4000;
+const GPIOA_AFSEL: usize = GPIOA + 0x420;
+const GPIOA_DEN: usize = GPIOA + 0x51C;
+const PA0_PA1: u32 = 0b11;
+
+/// The PL011 divisors `(IBRD, FBRD)` for `clock_hz` and `baud`: BRD = clock / (16 · baud),
+/// IBRD its integer part, FBRD its fraction · 64 rounded (i.e. round(4 · clock / baud) split
+/// into 16 + 6 bits). 12 MHz → (6, 33); 50 MHz → (27, 8).
+pub const fn divisors(clock_hz: u32, baud: u32) -> (u32, u32) {
+    let div64 = ((4 * clock_hz as u64) + (baud as u64 / 2)) / baud as u64;
+    ((div64 >> 6) as u32, (div64 & 0x3F) as u32)
+}
+
+const _: () = assert!(matches!(divisors(12_000_000, 115_200), (6, 33)));
+const _: () = assert!(matches!(divisors(50_000_000, 115_200), (27, 8)));
+
+fn read(addr: usize) -> u32 {
+    // SAFETY: `addr` is one of the fixed, aligned LM3S6965 peripheral registers above; a
+    // volatile 32-bit read of them has no side effect beyond the documented one (DR pops the
+    // receive FIFO).
+    unsafe { read_volatile(addr as *const u32) }
+}
+
+fn write(addr: usize, value: u32) {
+    // SAFETY: as in `read`: a fixed, aligned peripheral register of this MCU, written with
+    // a documented value.
+    unsafe { write_volatile(addr as *mut u32, value) }
+}
+
+/// Brings up UART0 at [`BAUD`] 8N1 for [`CLOCK_HZ`]. Call once, before any other function
+/// here.
+pub fn init() {
+    // Clocks for UART0 and GPIO port A, then a few cycles before touching them.
+    write(RCGC1, read(RCGC1) | 1);
+    write(RCGC2, read(RCGC2) | 1);
+    cortex_m::asm::delay(16);
+    write(GPIOA_AFSEL, read(GPIOA_AFSEL) | PA0_PA1);
+    write(GPIOA_DEN, read(GPIOA_DEN) | PA0_PA1);
+
+    // The PL011 sequence: disable, wait for the end of a transmission, divisors, LCRH (which
+    // latches the divisors), enable.
+    write(CR, 0);
+    while read(FR) & FR_BUSY != 0 {}
+    let (ibrd, fbrd) = divisors(CLOCK_HZ, BAUD);
+    write(IBRD, ibrd);
+    write(FBRD, fbrd);
+    write(LCRH, LCRH_8N1_FIFO);
+    write(CR, CR_ENABLE);
+}
+
+/// The next received byte, if any (does not block). Bytes with a framing, parity, break or
+/// overrun error are passed on as they are: the frame CRC rejects them.
+pub fn read_byte() -> Option<u8> {
+    if read(FR) & FR_RXFE != 0 {
+        None
+    } else {
+        Some((read(DR) & 0xFF) as u8)
+    }
+}
+
+/// Writes every byte, blocking while the transmit FIFO is full.
+pub fn write_all(bytes: &[u8]) {
+    for &b in bytes {
+        while read(FR) & FR_TXFF != 0 {}
+        write(DR, u32::from(b));
+    }
+}

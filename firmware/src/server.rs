@@ -1,0 +1,173 @@
+//! The protocol server: `hil-protocol` frames in, one brain, frames out.
+//!
+//! Strict request/response, as the host drives it: `Hello` → `HelloAck` (or
+//! `Error(VersionMismatch | SchemaMismatch)`); `Configure` and `Reset` are not answered;
+//! `Sensors` → `Command`; `Query(Targets)` → `Report`; `Query(Digest)` → `Digest`; a frame
+//! that fails its COBS, CRC or payload decoding → `Error(BadFrame)`; `Sensors` or a query
+//! before `Configure` → `Error(NotConfigured)`. The core never speaks unasked.
+
+use brain_core::io::MAX_DETECTIONS;
+use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetReport};
+use heapless::Vec;
+use hil_protocol::{
+    CoreMsg, ErrorCode, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT, PROTOCOL_VERSION, Preset,
+    QueryKind, SCHEMA, check_hello, encode, fnv1a,
+};
+
+/// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
+/// bits.
+pub const BUILD_ID: u32 = fnv1a(env!("CARGO_PKG_VERSION").as_bytes()) as u32;
+
+const _: () = assert!(MAX_FRAME <= u16::MAX as usize);
+const _: () = assert!(MAX_DETECTIONS <= u8::MAX as usize);
+
+/// The brain slot: empty, or a brain of either size the presets build.
+///
+/// `repr(u8)` forces a tag byte with `Empty` = 0, so an empty [`Server`] is all zeros and
+/// its `static` goes to `.bss` (no flash copy in `.data`). The variants differ by ~300
+/// bytes; without an allocator there is nothing to box the larger into, and only one
+/// brain exists at a time, so the size is accepted.
+#[repr(u8)]
+#[allow(clippy::large_enum_variant)]
+enum AnyBrain {
+    /// No brain: before `Configure`, after `Reset`.
+    Empty,
+    /// `BrainConfig<2>`: olfactory, visual, ellipsoid, rescue.
+    Two(Brain<Fixed, 2>),
+    /// `BrainConfig<4>`: the BSN test (feature `bsn-test`).
+    #[cfg(feature = "bsn-test")]
+    Four(Brain<Fixed, 4>),
+}
+
+impl AnyBrain {
+    fn new(preset: Preset, seed: u64) -> Self {
+        let two = |cfg: BrainConfig<2>| AnyBrain::Two(Brain::new(&cfg, seed));
+        match preset {
+            Preset::Olfactory => two(BrainConfig::olfactory()),
+            Preset::Visual => two(BrainConfig::visual()),
+            Preset::Ellipsoid => two(BrainConfig::ellipsoid()),
+            Preset::Rescue => two(BrainConfig::rescue()),
+            #[cfg(feature = "bsn-test")]
+            Preset::BsnTest => AnyBrain::Four(Brain::new(&BrainConfig::<4>::bsn_test(), seed)),
+            #[cfg(not(feature = "bsn-test"))]
+            Preset::BsnTest => AnyBrain::Empty,
+        }
+    }
+
+    fn step(&mut self, frame: &SensorFrame) -> Option<StepOutput> {
+        match self {
+            AnyBrain::Empty => None,
+            AnyBrain::Two(b) => Some(b.step(frame)),
+            #[cfg(feature = "bsn-test")]
+            AnyBrain::Four(b) => Some(b.step(frame)),
+        }
+    }
+
+    fn digest(&self) -> Option<u64> {
+        match self {
+            AnyBrain::Empty => None,
+            AnyBrain::Two(b) => Some(b.digest()),
+            #[cfg(feature = "bsn-test")]
+            AnyBrain::Four(b) => Some(b.digest()),
+        }
+    }
+
+    fn report(&self) -> Option<&[TargetReport]> {
+        match self {
+            AnyBrain::Empty => None,
+            AnyBrain::Two(b) => Some(b.report()),
+            #[cfg(feature = "bsn-test")]
+            AnyBrain::Four(b) => Some(b.report()),
+        }
+    }
+}
+
+/// The server state: the frame decoder, the reply buffer and the brain (if configured).
+pub struct Server {
+    decoder: FrameDecoder,
+    tx: [u8; MAX_FRAME],
+    brain: AnyBrain,
+}
+
+impl Server {
+    /// No brain yet; waiting for the first frame.
+    pub const fn new() -> Self {
+        Server {
+            decoder: FrameDecoder::new(),
+            tx: [0; MAX_FRAME],
+            brain: AnyBrain::Empty,
+        }
+    }
+
+    /// Feeds one received byte; when it completes a frame that needs an answer, hands the
+    /// encoded reply frame (delimiter included) to `send`.
+    pub fn on_byte(&mut self, byte: u8, send: impl FnOnce(&[u8])) {
+        let Some(decoded) = self.decoder.push::<HostMsg>(byte) else {
+            return;
+        };
+        let reply = match decoded {
+            Ok(msg) => self.handle(msg),
+            Err(_) => Some(CoreMsg::Error(ErrorCode::BadFrame)),
+        };
+        if let Some(reply) = reply {
+            // Every CoreMsg fits MAX_FRAME (hil-protocol checks it), so this cannot fail;
+            // if it did, sending nothing makes the host time out rather than read garbage.
+            if let Ok(frame) = encode(&reply, &mut self.tx) {
+                send(frame);
+            }
+        }
+    }
+
+    fn handle(&mut self, msg: HostMsg) -> Option<CoreMsg> {
+        match msg {
+            HostMsg::Hello { protocol, schema } => Some(match check_hello(protocol, schema) {
+                Ok(()) => CoreMsg::HelloAck {
+                    protocol: PROTOCOL_VERSION,
+                    schema: SCHEMA,
+                    build_id: BUILD_ID,
+                    max_frame: MAX_FRAME as u16,
+                    max_detections: MAX_DETECTIONS as u8,
+                },
+                Err(mismatch) => CoreMsg::Error(mismatch.error_code()),
+            }),
+            #[cfg(not(feature = "bsn-test"))]
+            HostMsg::Configure {
+                preset: Preset::BsnTest,
+                ..
+            } => {
+                // The 4-drive brain is not built in: refuse, and hold no brain.
+                self.brain = AnyBrain::Empty;
+                Some(CoreMsg::Error(ErrorCode::Unsupported))
+            }
+            HostMsg::Configure { preset, seed } => {
+                // Drop the old brain first: never two brains in RAM at once.
+                self.brain = AnyBrain::Empty;
+                self.brain = AnyBrain::new(preset, seed);
+                None
+            }
+            HostMsg::Sensors(frame) => Some(match self.brain.step(&frame) {
+                Some(out) => CoreMsg::Command(out.command, out.telemetry),
+                None => CoreMsg::Error(ErrorCode::NotConfigured),
+            }),
+            HostMsg::Query(QueryKind::Targets) => Some(match self.brain.report() {
+                Some(targets) => {
+                    let mut report = Vec::<TargetReport, MAX_REPORT>::new();
+                    for r in targets {
+                        // MAX_REPORT >= EB_TARGETS (hil-protocol asserts it): never full.
+                        let _ = report.push(*r);
+                    }
+                    CoreMsg::Report(report)
+                }
+                None => CoreMsg::Error(ErrorCode::NotConfigured),
+            }),
+            HostMsg::Query(QueryKind::Digest) => Some(match self.brain.digest() {
+                Some(d) => CoreMsg::Digest(d),
+                None => CoreMsg::Error(ErrorCode::NotConfigured),
+            }),
+            HostMsg::Reset => {
+                self.brain = AnyBrain::Empty;
+                None
+            }
+        }
+    }
+}

@@ -1,0 +1,219 @@
+//! Links to a brain outside this process: the firmware under QEMU, over its UART (a unix
+//! socket), speaking `hil-protocol`.
+//!
+//! QEMU is started as
+//! `qemu-system-arm -cpu cortex-m3 -machine lm3s6965evb -nographic -monitor none
+//! -semihosting-config enable=on,target=native -chardev socket,id=u0,path=SOCK,server=on,wait=on
+//! -serial chardev:u0 -kernel ELF`: a unix socket per link, so that parallel runs never clash on
+//! a port. The host speaks first (a lone delimiter, then `Hello`), checks the `HelloAck`'s
+//! protocol and schema, and configures the brain with a preset and a seed.
+
+use std::io::{Read, Write};
+use std::os::unix::net::UnixStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use brain_core::{MotorCommand, SensorFrame, TargetReport, Telemetry};
+use hil_protocol::{
+    CoreMsg, DELIMITER, FrameDecoder, HostMsg, MAX_FRAME, PROTOCOL_VERSION, Preset, QueryKind,
+    SCHEMA, check_hello_ack, encode,
+};
+
+/// What can go wrong on a link, named.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    /// QEMU could not be started.
+    #[error("cannot start {program}: {message} (install it: apt-get install qemu-system-arm)")]
+    Spawn {
+        /// The program.
+        program: String,
+        /// Why.
+        message: String,
+    },
+    /// The firmware image is missing.
+    #[error("no firmware image at {0} (build it: cargo xtask firmware)")]
+    NoImage(PathBuf),
+    /// The UART socket could not be reached.
+    #[error("cannot reach the firmware's UART at {path}: {message}")]
+    Connect {
+        /// The socket.
+        path: PathBuf,
+        /// Why.
+        message: String,
+    },
+    /// Reading or writing the UART failed.
+    #[error("UART: {0}")]
+    Io(#[from] std::io::Error),
+    /// The core refused the handshake.
+    #[error("handshake: {0}")]
+    Handshake(String),
+    /// The core answered something else than expected.
+    #[error("unexpected answer from the core: {0}")]
+    Unexpected(String),
+    /// No answer in time.
+    #[error("no answer from the core within {0:?}")]
+    Timeout(Duration),
+    /// A message did not fit a frame.
+    #[error("cannot encode a message: {0:?}")]
+    Encode(hil_protocol::EncodeError),
+}
+
+/// The firmware image that `cargo xtask firmware` builds.
+pub fn default_image() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../firmware/target/thumbv7m-none-eabi/release/flybrain-firmware")
+}
+
+/// How long one answer may take (QEMU emulates the Cortex-M3 in software).
+const ANSWER_TIMEOUT: Duration = Duration::from_secs(20);
+
+/// The firmware under QEMU, with the brain configured.
+pub struct QemuLink {
+    child: Child,
+    stream: UnixStream,
+    decoder: FrameDecoder,
+    socket: PathBuf,
+    buf: [u8; MAX_FRAME],
+}
+
+impl QemuLink {
+    /// Starts QEMU with `image`, performs the handshake and configures `preset` with `seed`.
+    pub fn start(image: &Path, preset: Preset, seed: u64) -> Result<QemuLink, LinkError> {
+        if !image.is_file() {
+            return Err(LinkError::NoImage(image.to_path_buf()));
+        }
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let socket =
+            std::env::temp_dir().join(format!("flybrain-uart-{}-{n}.sock", std::process::id()));
+        let _ = std::fs::remove_file(&socket);
+        let program = "qemu-system-arm";
+        let child = Command::new(program)
+            .args([
+                "-cpu",
+                "cortex-m3",
+                "-machine",
+                "lm3s6965evb",
+                "-nographic",
+                "-monitor",
+                "none",
+                "-semihosting-config",
+                "enable=on,target=native",
+                "-chardev",
+            ])
+            .arg(format!(
+                "socket,id=u0,path={},server=on,wait=on",
+                socket.display()
+            ))
+            .args(["-serial", "chardev:u0", "-kernel"])
+            .arg(image)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .map_err(|e| LinkError::Spawn {
+                program: program.into(),
+                message: e.to_string(),
+            })?;
+        let start = Instant::now();
+        let stream = loop {
+            match UnixStream::connect(&socket) {
+                Ok(s) => break s,
+                Err(e) if start.elapsed() > Duration::from_secs(10) => {
+                    let mut child = child;
+                    let _ = child.kill();
+                    return Err(LinkError::Connect {
+                        path: socket,
+                        message: e.to_string(),
+                    });
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(20)),
+            }
+        };
+        stream.set_read_timeout(Some(Duration::from_millis(200)))?;
+        let mut link = QemuLink {
+            child,
+            stream,
+            decoder: FrameDecoder::new(),
+            socket,
+            buf: [0; MAX_FRAME],
+        };
+        link.stream.write_all(&[DELIMITER])?;
+        match link.request(&HostMsg::Hello {
+            protocol: PROTOCOL_VERSION,
+            schema: SCHEMA,
+        })? {
+            CoreMsg::HelloAck {
+                protocol, schema, ..
+            } => check_hello_ack(protocol, schema)
+                .map_err(|m| LinkError::Handshake(m.to_string()))?,
+            other => return Err(LinkError::Handshake(format!("{other:?}"))),
+        }
+        link.send(&HostMsg::Configure { preset, seed })?;
+        Ok(link)
+    }
+
+    fn send(&mut self, msg: &HostMsg) -> Result<(), LinkError> {
+        let frame = encode(msg, &mut self.buf).map_err(LinkError::Encode)?;
+        self.stream.write_all(frame)?;
+        Ok(())
+    }
+
+    fn receive(&mut self) -> Result<CoreMsg, LinkError> {
+        let start = Instant::now();
+        let mut byte = [0u8; 256];
+        loop {
+            match self.stream.read(&mut byte) {
+                Ok(0) => {
+                    return Err(LinkError::Unexpected("the firmware closed the UART".into()));
+                }
+                Ok(n) => {
+                    for &b in &byte[..n] {
+                        if let Some(r) = self.decoder.push::<CoreMsg>(b) {
+                            return r.map_err(|e| LinkError::Unexpected(format!("{e:?}")));
+                        }
+                    }
+                }
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) => {}
+                Err(e) => return Err(e.into()),
+            }
+            if start.elapsed() > ANSWER_TIMEOUT {
+                return Err(LinkError::Timeout(ANSWER_TIMEOUT));
+            }
+        }
+    }
+
+    fn request(&mut self, msg: &HostMsg) -> Result<CoreMsg, LinkError> {
+        self.send(msg)?;
+        self.receive()
+    }
+
+    /// One robot step on the firmware's brain.
+    pub fn step(&mut self, frame: &SensorFrame) -> Result<(MotorCommand, Telemetry), LinkError> {
+        match self.request(&HostMsg::Sensors(frame.clone()))? {
+            CoreMsg::Command(c, t) => Ok((c, t)),
+            other => Err(LinkError::Unexpected(format!("{other:?}"))),
+        }
+    }
+
+    /// The firmware brain's target report.
+    pub fn report(&mut self) -> Result<Vec<TargetReport>, LinkError> {
+        match self.request(&HostMsg::Query(QueryKind::Targets))? {
+            CoreMsg::Report(r) => Ok(r.to_vec()),
+            other => Err(LinkError::Unexpected(format!("{other:?}"))),
+        }
+    }
+}
+
+impl Drop for QemuLink {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_file(&self.socket);
+    }
+}

@@ -1,0 +1,71 @@
+//! The same brain on the firmware under QEMU and in this process: identical state digests at
+//! every robot step, for whole scenario episodes.
+//!
+//! Needs `qemu-system-arm` and the firmware image (`cargo xtask firmware`). `cargo xtask test`
+//! builds the image first and sets `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing
+//! prerequisite into a failure; a plain `cargo test` without them says so and passes.
+
+use std::path::PathBuf;
+
+use host_sim::link::default_image;
+use host_sim::scenario::Scenario;
+use host_sim::sim::run_on_firmware;
+
+fn scenario(name: &str) -> Scenario {
+    let path: PathBuf = [
+        env!("CARGO_MANIFEST_DIR"),
+        "..",
+        "scenarios",
+        &format!("{name}.toml"),
+    ]
+    .iter()
+    .collect();
+    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn prerequisites() -> bool {
+    let qemu = std::process::Command::new("qemu-system-arm")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let image = default_image().is_file();
+    if qemu && image {
+        return true;
+    }
+    let why = format!(
+        "qemu-system-arm {}, firmware image {} ({})",
+        if qemu { "found" } else { "missing" },
+        if image { "found" } else { "missing" },
+        default_image().display()
+    );
+    assert!(
+        std::env::var_os("FLYBRAIN_REQUIRE_QEMU").is_none(),
+        "firmware equivalence needs its prerequisites: {why}"
+    );
+    eprintln!("firmware equivalence not checked: {why}");
+    false
+}
+
+fn check(name: &str, seed: u64) {
+    let ep = run_on_firmware(&scenario(name), seed, &default_image())
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    println!(
+        "{name} seed {seed}: {} robot steps on the firmware, {} digest mismatches",
+        ep.summary.robot_steps, ep.summary.metrics["firmware_digest_mismatches"]
+    );
+    assert!(ep.summary.robot_steps > 10);
+    assert_eq!(
+        ep.summary.outcomes.get("firmware_bit_identical"),
+        Some(&true)
+    );
+}
+
+#[test]
+fn mb_and_rescue_episodes_are_bit_identical_on_the_firmware() {
+    if !prerequisites() {
+        return;
+    }
+    check("mb", 1);
+    check("rescue", 1);
+    check("bsn", 2);
+}
