@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use host_sim::link::default_image;
 use host_sim::scenario::Scenario;
-use host_sim::sim::run_on_firmware;
+use host_sim::sim::{Arith, RunOptions, run, run_on_firmware};
 
 fn scenario(name: &str) -> Scenario {
     let path: PathBuf = [
@@ -61,11 +61,12 @@ fn check(name: &str, seed: u64) {
 }
 
 #[test]
-fn mb_and_rescue_episodes_are_bit_identical_on_the_firmware() {
+fn mb_fb_color_rescue_and_bsn_episodes_are_bit_identical_on_the_firmware() {
     if !prerequisites() {
         return;
     }
     check("mb", 1);
+    check("fb-color", 1);
     check("rescue", 1);
     check("bsn", 2);
 }
