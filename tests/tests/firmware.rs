@@ -47,8 +47,8 @@ fn prerequisites() -> bool {
 }
 
 fn check(name: &str, seed: u64) {
-    let ep = run_on_firmware(&scenario(name), seed, &default_image())
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let s = scenario(name);
+    let ep = run_on_firmware(&s, seed, &default_image()).unwrap_or_else(|e| panic!("{name}: {e}"));
     println!(
         "{name} seed {seed}: {} robot steps on the firmware, {} digest mismatches",
         ep.summary.robot_steps, ep.summary.metrics["firmware_digest_mismatches"]
@@ -58,6 +58,21 @@ fn check(name: &str, seed: u64) {
         ep.summary.outcomes.get("firmware_bit_identical"),
         Some(&true)
     );
+    // And the episode is the in-process one: same steps, same summary (less the link's own
+    // entries).
+    let local = run(
+        &s,
+        RunOptions {
+            seed,
+            arith: Arith::Fixed,
+            neurons: false,
+        },
+    );
+    assert_eq!(ep.recording.steps, local.recording.steps, "{name}");
+    let mut summary = ep.summary.clone();
+    summary.outcomes.remove("firmware_bit_identical");
+    summary.metrics.remove("firmware_digest_mismatches");
+    assert_eq!(summary, local.summary, "{name}");
 }
 
 #[test]
