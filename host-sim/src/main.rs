@@ -4,6 +4,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+/// `println!` that stops quietly when stdout is closed (`host-sim list | head`) instead of
+/// panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
 use host_sim::batch::{run_batch, write_batch};
 use host_sim::output::write_run;
 use host_sim::scenario::Scenario;
@@ -154,17 +163,20 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             };
             let files = write_run(&out, &s, &opts, &ep)?;
-            println!(
+            say!(
                 "{} (seed {}, {}): {} robot steps",
-                ep.summary.scenario, opts.seed, ep.summary.arith, ep.summary.robot_steps
+                ep.summary.scenario,
+                opts.seed,
+                ep.summary.arith,
+                ep.summary.robot_steps
             );
             for (name, ok) in &ep.summary.outcomes {
-                println!("  {:<28} {}", name, if *ok { "yes" } else { "NO" });
+                say!("  {:<28} {}", name, if *ok { "yes" } else { "NO" });
             }
             for (name, v) in &ep.summary.metrics {
-                println!("  {name:<28} {v:.3}");
+                say!("  {name:<28} {v:.3}");
             }
-            println!("wrote {} files to {}", files.len(), out.display());
+            say!("wrote {} files to {}", files.len(), out.display());
             Ok(())
         }
         Command::Batch {
@@ -177,12 +189,15 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let s = Scenario::load(&scenario)?;
             let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true);
             write_batch(&out, &runs, &report)?;
-            println!(
+            say!(
                 "{} ({}), seeds {}..{}:",
-                report.scenario, report.arith, seeds.0, seeds.1
+                report.scenario,
+                report.arith,
+                seeds.0,
+                seeds.1
             );
             for (name, r) in &report.outcomes {
-                println!(
+                say!(
                     "  {:<28} {:>3}/{:<3} = {:5.1} %  (95 % CI {:.1}–{:.1} %)",
                     name,
                     r.successes,
@@ -192,7 +207,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     100.0 * r.ci95_high
                 );
             }
-            println!("wrote batch.csv and batch.json to {}", out.display());
+            say!("wrote batch.csv and batch.json to {}", out.display());
             Ok(())
         }
         Command::Table {
@@ -201,12 +216,12 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             arith,
             jobs,
         } => {
-            println!("| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|");
+            say!("| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|");
             for path in scenario_files(&dir)? {
                 let s = Scenario::load(&path)?;
                 let (_, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, false);
                 for (name, r) in &report.outcomes {
-                    println!(
+                    say!(
                         "| {} | `{}` | {}/{} | {:.0} % | {:.0}–{:.0} % |",
                         report.scenario,
                         name,
@@ -240,8 +255,8 @@ fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>
 fn list(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
     for p in scenario_files(dir)? {
         match Scenario::load(&p) {
-            Ok(s) => println!("{:<32} {}", p.display(), s.reproduces),
-            Err(e) => println!("{:<32} (invalid: {e})", p.display()),
+            Ok(s) => say!("{:<32} {}", p.display(), s.reproduces),
+            Err(e) => say!("{:<32} (invalid: {e})", p.display()),
         }
     }
     Ok(())
