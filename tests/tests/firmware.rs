@@ -5,23 +5,9 @@
 //! builds the image first and sets `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing
 //! prerequisite into a failure; a plain `cargo test` without them says so and passes.
 
-use std::path::PathBuf;
-
+use flybrain_tests::scenario;
 use host_sim::link::default_image;
-use host_sim::scenario::Scenario;
 use host_sim::sim::{Arith, RunOptions, run, run_on_firmware};
-
-fn scenario(name: &str) -> Scenario {
-    let path: PathBuf = [
-        env!("CARGO_MANIFEST_DIR"),
-        "..",
-        "scenarios",
-        &format!("{name}.toml"),
-    ]
-    .iter()
-    .collect();
-    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
-}
 
 fn prerequisites() -> bool {
     let qemu = std::process::Command::new("qemu-system-arm")

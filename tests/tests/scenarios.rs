@@ -6,22 +6,8 @@
 //! as a floor on the number of successes among these seeds, so that a regression shows, while
 //! the shortfall stays visible in the batch table instead of being hidden.
 
-use std::path::PathBuf;
-
-use host_sim::scenario::Scenario;
+use flybrain_tests::scenario;
 use host_sim::sim::{Arith, RunOptions, run};
-
-fn scenario(name: &str) -> Scenario {
-    let path: PathBuf = [
-        env!("CARGO_MANIFEST_DIR"),
-        "..",
-        "scenarios",
-        &format!("{name}.toml"),
-    ]
-    .iter()
-    .collect();
-    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
-}
 
 const SEEDS: [u64; 6] = [1, 2, 3, 4, 5, 6];
 
