@@ -11,7 +11,10 @@ use serde::Serialize;
 
 use crate::output::OutputError;
 use crate::scenario::Scenario;
-use crate::sim::{Arith, RunOptions, Summary, run};
+use std::path::Path as StdPath;
+
+use crate::link::LinkError;
+use crate::sim::{Arith, RunOptions, Summary, run, run_on_firmware};
 
 /// The success rate of one outcome.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -60,7 +63,8 @@ pub struct BatchReport {
 }
 
 /// Runs seeds `first..=last` on `jobs` threads (0 = all cores), with a progress bar on
-/// stderr when `progress`.
+/// stderr when `progress`; with `firmware`, every episode runs its brain on that firmware
+/// image under QEMU (one QEMU per worker at a time), checked by an in-process twin.
 pub fn run_batch(
     s: &Scenario,
     first: u64,
@@ -68,7 +72,8 @@ pub fn run_batch(
     arith: Arith,
     jobs: usize,
     progress: bool,
-) -> (Vec<Summary>, BatchReport) {
+    firmware: Option<&StdPath>,
+) -> Result<(Vec<Summary>, BatchReport), LinkError> {
     let seeds: Vec<u64> = (first..=last).collect();
     let bar = if progress {
         let b = ProgressBar::new(seeds.len() as u64);
@@ -85,18 +90,21 @@ pub fn run_batch(
         seeds
             .par_iter()
             .map(|&seed| {
-                let ep = run(
-                    s,
-                    RunOptions {
-                        seed,
-                        arith,
-                        neurons: false,
-                    },
-                );
+                let ep = match firmware {
+                    Some(image) => run_on_firmware(s, seed, image)?,
+                    None => run(
+                        s,
+                        RunOptions {
+                            seed,
+                            arith,
+                            neurons: false,
+                        },
+                    ),
+                };
                 bar.inc(1);
-                ep.summary
+                Ok(ep.summary)
             })
-            .collect::<Vec<_>>()
+            .collect::<Result<Vec<_>, LinkError>>()
     };
     let summaries = if jobs == 0 {
         work()
@@ -107,8 +115,9 @@ pub fn run_batch(
         }
     };
     bar.finish_and_clear();
+    let summaries = summaries?;
     let report = report(s, first, last, arith, &summaries);
-    (summaries, report)
+    Ok((summaries, report))
 }
 
 fn report(s: &Scenario, first: u64, last: u64, arith: Arith, runs: &[Summary]) -> BatchReport {

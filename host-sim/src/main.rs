@@ -66,6 +66,9 @@ enum Command {
         /// The brain's arithmetic.
         #[arg(long, value_enum, default_value = "fixed")]
         arith: Arith,
+        /// Where the brain runs: `inproc`, or `qemu[:ELF]` (the firmware under QEMU).
+        #[arg(long, default_value = "inproc", value_parser = parse_link)]
+        link: LinkChoice,
     },
     /// Run every scenario of a directory over many seeds and print the success rates as a
     /// Markdown table (the README's table).
@@ -185,9 +188,17 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             out,
             jobs,
             arith,
+            link,
         } => {
             let s = Scenario::load(&scenario)?;
-            let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true);
+            let image = match &link {
+                LinkChoice::InProcess => None,
+                LinkChoice::Qemu(image) if arith == Arith::Fixed => Some(image.as_path()),
+                LinkChoice::Qemu(_) => {
+                    return Err("the firmware computes in fixed point: --arith fixed".into());
+                }
+            };
+            let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true, image)?;
             write_batch(&out, &runs, &report)?;
             say!(
                 "{} ({}), seeds {}..{}:",
@@ -219,7 +230,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             say!("| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|");
             for path in scenario_files(&dir)? {
                 let s = Scenario::load(&path)?;
-                let (_, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, false);
+                let (_, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, false, None)?;
                 for (name, r) in &report.outcomes {
                     say!(
                         "| {} | `{}` | {}/{} | {:.0} % | {:.0}–{:.0} % |",
