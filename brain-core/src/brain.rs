@@ -29,7 +29,7 @@ use crate::mb::{APPROACH, ESCAPE, MbConfig, MbInput, MbOutput, MushroomBody, Rea
 use crate::noise::NoiseSource;
 use crate::objects;
 use crate::observer::Observer;
-use crate::pb::{PbConfig, PbOutput, ProtocerebralBridge, Sighting};
+use crate::pb::{PbConfig, PbOutput, ProtocerebralBridge};
 use crate::scalar::Scalar;
 
 /// The most behaviors (and drives) a brain has; the telemetry is sized for it.
@@ -379,27 +379,12 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
         self.fb.is_dangerous(f) && self.template_of(f).is_none()
     }
 
-    /// The nearest dangerous object in range, if any.
-    fn danger_in_view(&self, frame: &SensorFrame) -> Option<Sighting> {
-        frame
-            .detections
-            .iter()
-            .enumerate()
-            .filter(|(_, d)| self.pb.in_range(d) && self.feared(&d.features))
-            .min_by_key(|(_, d)| d.distance_mm)
-            .map(|(index, d)| Sighting {
-                index,
-                distance_mm: d.distance_mm,
-                bearing: d.bearing,
-                attractive: self.pb.in_front(d.bearing),
-            })
-    }
-
-    /// The direction (robot frame) away from every dangerous object in view: opposite the sum
-    /// of the unit vectors towards them, each weighted by the inverse of its distance, so that
-    /// a robot between two dangers does not run from one into the other.
-    fn away_from_dangers(&self, frame: &SensorFrame) -> i16 {
-        let (mut x, mut y) = (0i64, 0i64);
+    /// The direction (robot frame) away from every dangerous object in view, or `None` when
+    /// none is: opposite the sum of the unit vectors towards them, each weighted by the inverse
+    /// of its distance, so that a robot between two dangers does not run from one into the
+    /// other.
+    fn away_from_dangers(&self, frame: &SensorFrame) -> Option<i16> {
+        let (mut x, mut y, mut any) = (0i64, 0i64, false);
         for d in frame
             .detections
             .iter()
@@ -409,9 +394,13 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             let w = (1i64 << 20) / (d.distance_mm as i64).max(1);
             x += cos as i64 * w;
             y += sin as i64 * w;
+            any = true;
+        }
+        if !any {
+            return None;
         }
         let (towards, _) = crate::trig::atan2_hypot(x >> 20, y >> 20);
-        ((towards.wrapping_add(1 << 15) >> 16) as u16 as i16).wrapping_add(i16::MIN)
+        Some(((towards.wrapping_add(1 << 15) >> 16) as u16 as i16).wrapping_add(i16::MIN))
     }
 
     fn decide(
@@ -502,7 +491,7 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
         }
 
         // Escape: the FB knows where the danger is; the MB only that there is one.
-        let visual = self.danger_in_view(frame);
+        let visual = self.away_from_dangers(frame);
         let odor = mb.reaction == Reaction::Escape;
         if visual.is_some() || odor {
             let was_escaping = self.escape_left > 0;
@@ -515,10 +504,7 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             }
             self.run_left_mm = 0;
             return match visual {
-                Some(_) => {
-                    let away = self.away_from_dangers(frame);
-                    self.command(away, step, true, Behavior::Escape, Reason::Fb)
-                }
+                Some(away) => self.command(away, step, true, Behavior::Escape, Reason::Fb),
                 None => {
                     // The odor gives no direction, its change does: while it fades the robot
                     // is already running away; when it grows, it turns round.

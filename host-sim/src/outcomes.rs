@@ -89,6 +89,9 @@ pub fn judge<S: Scalar, const N: usize>(
         .last()
         .is_some_and(|r| r.behavior == "Rest" && r.reason == "Eb");
     let homing_from = steps.iter().position(|r| r.behavior == "Homing");
+    // Homing was chosen, and the robot stopped at home (EB) within 1 m of the true home.
+    let home_reached =
+        homing_from.is_some() && rested_at_home && home_distance <= home_radius_mm + 500.0;
     if let Some(h) = homing_from {
         m.insert("steps_before_homing".into(), h as f64);
         m.insert("battery_at_homing".into(), steps[h].battery);
@@ -180,10 +183,7 @@ pub fn judge<S: Scalar, const N: usize>(
         }
         Experiment::EbHoming => {
             o.insert("homing_started".into(), homing_from.is_some());
-            o.insert(
-                "home_reached".into(),
-                homing_from.is_some() && rested_at_home && home_distance <= home_radius_mm + 500.0,
-            );
+            o.insert("home_reached".into(), home_reached);
             m.insert("home_distance_mm".into(), home_distance);
         }
         Experiment::Bsn => {
@@ -241,10 +241,7 @@ pub fn judge<S: Scalar, const N: usize>(
                 "odor1_escape_learned".into(),
                 odor_alone_escapes(steps, 0) > 0,
             );
-            o.insert(
-                "home_reached".into(),
-                homing_from.is_some() && rested_at_home && home_distance <= home_radius_mm + 500.0,
-            );
+            o.insert("home_reached".into(), home_reached);
             m.insert("home_distance_mm".into(), home_distance);
         }
     }
