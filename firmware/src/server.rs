@@ -5,6 +5,12 @@
 //! `Sensors` → `Command`; `Query(Targets)` → `Report`; `Query(Digest)` → `Digest`; a frame
 //! that fails its COBS, CRC or payload decoding → `Error(BadFrame)`; `Sensors` or a query
 //! before `Configure` → `Error(NotConfigured)`. The core never speaks unasked.
+//!
+//! `Sensors` are idempotent by sequence number: a `Sensors` frame with the same `seq` as the
+//! last one stepped is answered with the same `Command` frame again, byte for byte, without
+//! stepping the brain. A host whose answer was lost or corrupted on the line simply sends the
+//! frame again, and a frame duplicated on the line costs one spare answer, never a second
+//! robot step (the host drops answers whose telemetry `seq` is not the one it asked for).
 
 use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetReport};
@@ -82,10 +88,17 @@ impl AnyBrain {
     }
 }
 
-/// The server state: the frame decoder, the reply buffer and the brain (if configured).
+/// The server state: the frame decoder, the reply buffers and the brain (if configured).
 pub struct Server {
     decoder: FrameDecoder,
+    /// Every reply but `Command`.
     tx: [u8; MAX_FRAME],
+    /// The last `Command` frame, kept to answer a repeated `Sensors` frame.
+    command: [u8; MAX_FRAME],
+    /// Length of the frame in `command`; 0: none since `Configure`.
+    command_len: usize,
+    /// The `seq` of the `Sensors` frame that `command` answers.
+    command_seq: u32,
     brain: AnyBrain,
 }
 
@@ -95,6 +108,9 @@ impl Server {
         Server {
             decoder: FrameDecoder::new(),
             tx: [0; MAX_FRAME],
+            command: [0; MAX_FRAME],
+            command_len: 0,
+            command_seq: 0,
             brain: AnyBrain::Empty,
         }
     }
@@ -106,6 +122,10 @@ impl Server {
             return;
         };
         let reply = match decoded {
+            Ok(HostMsg::Sensors(frame)) => {
+                self.sensors(&frame, send);
+                return;
+            }
             Ok(msg) => self.handle(msg),
             Err(_) => Some(CoreMsg::Error(ErrorCode::BadFrame)),
         };
@@ -116,6 +136,33 @@ impl Server {
                 send(frame);
             }
         }
+    }
+
+    /// One robot step, or the last step's answer again if `frame` repeats its `seq`.
+    fn sensors(&mut self, frame: &SensorFrame, send: impl FnOnce(&[u8])) {
+        if self.command_len > 0 && frame.seq == self.command_seq {
+            if let Some(again) = self.command.get(..self.command_len) {
+                send(again);
+            }
+            return;
+        }
+        let Some(out) = self.brain.step(frame) else {
+            if let Ok(f) = encode(&CoreMsg::Error(ErrorCode::NotConfigured), &mut self.tx) {
+                send(f);
+            }
+            return;
+        };
+        // Fits MAX_FRAME (hil-protocol checks it); on failure the host times out.
+        if let Ok(f) = encode(&CoreMsg::Command(out.command, out.telemetry), &mut self.command) {
+            self.command_len = f.len();
+            self.command_seq = frame.seq;
+            send(f);
+        }
+    }
+
+    fn forget_brain(&mut self) {
+        self.brain = AnyBrain::Empty;
+        self.command_len = 0;
     }
 
     fn handle(&mut self, msg: HostMsg) -> Option<CoreMsg> {
@@ -136,19 +183,17 @@ impl Server {
                 ..
             } => {
                 // The 4-drive brain is not built in: refuse, and hold no brain.
-                self.brain = AnyBrain::Empty;
+                self.forget_brain();
                 Some(CoreMsg::Error(ErrorCode::Unsupported))
             }
             HostMsg::Configure { preset, seed } => {
                 // Drop the old brain first: never two brains in RAM at once.
-                self.brain = AnyBrain::Empty;
+                self.forget_brain();
                 self.brain = AnyBrain::new(preset, seed);
                 None
             }
-            HostMsg::Sensors(frame) => Some(match self.brain.step(&frame) {
-                Some(out) => CoreMsg::Command(out.command, out.telemetry),
-                None => CoreMsg::Error(ErrorCode::NotConfigured),
-            }),
+            // Answered by `sensors`.
+            HostMsg::Sensors(_) => None,
             HostMsg::Query(QueryKind::Targets) => Some(match self.brain.report() {
                 Some(targets) => {
                     let mut report = Vec::<TargetReport, MAX_REPORT>::new();
@@ -165,7 +210,7 @@ impl Server {
                 None => CoreMsg::Error(ErrorCode::NotConfigured),
             }),
             HostMsg::Reset => {
-                self.brain = AnyBrain::Empty;
+                self.forget_brain();
                 None
             }
         }
