@@ -11,10 +11,9 @@ use serde::Serialize;
 
 use crate::output::OutputError;
 use crate::scenario::Scenario;
-use std::path::Path as StdPath;
 
-use crate::link::LinkError;
-use crate::sim::{Arith, RunOptions, Summary, run, run_on_firmware};
+use crate::link::{LinkError, LinkSpec};
+use crate::sim::{Arith, RunOptions, Summary, run, run_on_link};
 
 /// The success rate of one outcome.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -63,8 +62,9 @@ pub struct BatchReport {
 }
 
 /// Runs seeds `first..=last` on `jobs` threads (0 = all cores), with a progress bar on
-/// stderr when `progress`; with `firmware`, every episode runs its brain on that firmware
-/// image under QEMU (one QEMU per worker at a time), checked by an in-process twin.
+/// stderr when `progress`. With a `link` other than in-process, every episode runs its brain
+/// behind it, checked by an in-process twin (fixed point only): one QEMU per worker at a
+/// time, or, for a single device (`tcp:`, `serial:`), one episode after the other.
 pub fn run_batch(
     s: &Scenario,
     first: u64,
@@ -72,8 +72,14 @@ pub fn run_batch(
     arith: Arith,
     jobs: usize,
     progress: bool,
-    firmware: Option<&StdPath>,
+    link: &LinkSpec,
 ) -> Result<(Vec<Summary>, BatchReport), LinkError> {
+    if *link != LinkSpec::InProcess && arith != Arith::Fixed {
+        return Err(LinkError::Spec(
+            "the firmware computes in fixed point: use --arith fixed with --link".into(),
+        ));
+    }
+    let jobs = if link.parallel() { jobs } else { 1 };
     let seeds: Vec<u64> = (first..=last).collect();
     let bar = if progress {
         let b = ProgressBar::new(seeds.len() as u64);
@@ -90,9 +96,8 @@ pub fn run_batch(
         seeds
             .par_iter()
             .map(|&seed| {
-                let ep = match firmware {
-                    Some(image) => run_on_firmware(s, seed, image)?,
-                    None => run(
+                let ep = match link {
+                    LinkSpec::InProcess => run(
                         s,
                         RunOptions {
                             seed,
@@ -100,6 +105,7 @@ pub fn run_batch(
                             neurons: false,
                         },
                     ),
+                    remote => run_on_link(s, seed, remote)?,
                 };
                 bar.inc(1);
                 Ok(ep.summary)

@@ -14,6 +14,7 @@ macro_rules! say {
     }};
 }
 use host_sim::batch::{run_batch, write_batch};
+use host_sim::link::LinkSpec;
 use host_sim::output::write_run;
 use host_sim::scenario::Scenario;
 use host_sim::sim::{Arith, RunOptions, run};
@@ -44,11 +45,14 @@ enum Command {
         /// Do not record every network step (no neurons.csv, no potential figures).
         #[arg(long)]
         no_neurons: bool,
-        /// Where the brain runs: `inproc` (this process), or `qemu[:ELF]` (the firmware under
-        /// QEMU, default image firmware/target/thumbv7m-none-eabi/release/flybrain-firmware;
-        /// an in-process twin checks every robot step's state digest).
+        /// Where the brain runs: `inproc` (this process); `qemu[:ELF]` (the firmware under
+        /// QEMU, default image firmware/target/thumbv7m-none-eabi/release/flybrain-firmware);
+        /// `tcp:HOST:PORT` (a core on a TCP port, e.g. QEMU started with
+        /// `-serial tcp::4444,server=on,nodelay=on`); `serial:PATH[@BAUD]` (a board on a
+        /// serial port, 115200 baud by default). With a link, an in-process twin checks every
+        /// robot step's state digest.
         #[arg(long, default_value = "inproc", value_parser = parse_link)]
-        link: LinkChoice,
+        link: LinkSpec,
     },
     /// Run many seeds in parallel and write success rates and means.
     Batch {
@@ -66,9 +70,11 @@ enum Command {
         /// The brain's arithmetic.
         #[arg(long, value_enum, default_value = "fixed")]
         arith: Arith,
-        /// Where the brain runs: `inproc`, or `qemu[:ELF]` (the firmware under QEMU).
+        /// Where the brain runs: `inproc`, `qemu[:ELF]`, `tcp:HOST:PORT` or
+        /// `serial:PATH[@BAUD]` (see `run --help`). QEMU runs one emulator per worker; a TCP
+        /// or serial core runs the seeds one after the other.
         #[arg(long, default_value = "inproc", value_parser = parse_link)]
-        link: LinkChoice,
+        link: LinkSpec,
     },
     /// Run every scenario of a directory over many seeds and print the success rates as a
     /// Markdown table (the README's table).
@@ -94,21 +100,8 @@ enum Command {
     },
 }
 
-#[derive(Clone, Debug)]
-enum LinkChoice {
-    InProcess,
-    Qemu(PathBuf),
-}
-
-fn parse_link(s: &str) -> Result<LinkChoice, String> {
-    match s {
-        "inproc" => Ok(LinkChoice::InProcess),
-        "qemu" => Ok(LinkChoice::Qemu(host_sim::link::default_image())),
-        _ => match s.strip_prefix("qemu:") {
-            Some(p) if !p.is_empty() => Ok(LinkChoice::Qemu(PathBuf::from(p))),
-            _ => Err(format!("a link is inproc, qemu or qemu:ELF, not {s:?}")),
-        },
-    }
+fn parse_link(s: &str) -> Result<LinkSpec, String> {
+    s.parse()
 }
 
 fn parse_seeds(s: &str) -> Result<(u64, u64), String> {
@@ -156,13 +149,13 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 neurons: !no_neurons && s.figures.neurons,
             };
             let ep = match link {
-                LinkChoice::InProcess => run(&s, opts),
-                LinkChoice::Qemu(image) => {
+                LinkSpec::InProcess => run(&s, opts),
+                remote => {
                     if arith != Arith::Fixed {
                         return Err("the firmware computes in fixed point: --arith fixed".into());
                     }
                     opts.neurons = false;
-                    host_sim::sim::run_on_firmware(&s, opts.seed, &image)?
+                    host_sim::sim::run_on_link(&s, opts.seed, &remote)?
                 }
             };
             let files = write_run(&out, &s, &opts, &ep)?;
@@ -191,14 +184,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             link,
         } => {
             let s = Scenario::load(&scenario)?;
-            let image = match &link {
-                LinkChoice::InProcess => None,
-                LinkChoice::Qemu(image) if arith == Arith::Fixed => Some(image.as_path()),
-                LinkChoice::Qemu(_) => {
-                    return Err("the firmware computes in fixed point: --arith fixed".into());
-                }
-            };
-            let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true, image)?;
+            let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true, &link)?;
             write_batch(&out, &runs, &report)?;
             say!(
                 "{} ({}), seeds {}..{}:",
@@ -230,7 +216,15 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             say!("| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|");
             for path in scenario_files(&dir)? {
                 let s = Scenario::load(&path)?;
-                let (_, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, false, None)?;
+                let (_, report) = run_batch(
+                    &s,
+                    seeds.0,
+                    seeds.1,
+                    arith,
+                    jobs,
+                    false,
+                    &LinkSpec::InProcess,
+                )?;
                 for (name, r) in &report.outcomes {
                     say!(
                         "| {} | `{}` | {}/{} | {:.0} % | {:.0}–{:.0} % |",

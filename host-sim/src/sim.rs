@@ -14,7 +14,7 @@ use std::path::Path;
 
 use hil_protocol::Preset;
 
-use crate::link::{LinkError, QemuLink};
+use crate::link::{Link, LinkError, LinkSpec};
 use crate::record::{ArenaSketch, NeuronSample, ObjectSketch, Recording, StepRecord};
 use crate::scenario::{Effect, Experiment, Scenario, Shape};
 use crate::world::{World, wrap};
@@ -142,15 +142,35 @@ pub fn preset(s: &Scenario) -> Preset {
     }
 }
 
-/// Runs one episode with the brain on the firmware under QEMU: the firmware's commands drive
-/// the robot, and an in-process twin (fixed point, same seed) checks every robot step's state
-/// digest — the metric `firmware_digest_mismatches` and the outcome `firmware_bit_identical`.
+/// Runs one episode with the brain behind `spec` (in-process: [`run`] in fixed point): the
+/// remote brain's commands drive the robot, and an in-process twin (fixed point, same seed)
+/// checks every robot step's state digest — the metric `firmware_digest_mismatches` and the
+/// outcome `firmware_bit_identical`.
+pub fn run_on_link(s: &Scenario, seed: u64, spec: &LinkSpec) -> Result<Episode, LinkError> {
+    if *spec == LinkSpec::InProcess {
+        let opts = RunOptions {
+            seed,
+            arith: Arith::Fixed,
+            neurons: false,
+        };
+        return Ok(run(s, opts));
+    }
+    let p = checked_preset(s)?;
+    // Checked above: in-process returned.
+    let mut link = spec
+        .open(p, seed)?
+        .ok_or_else(|| LinkError::Spec("no link to open".into()))?;
+    run_linked(s, seed, link.as_mut())
+}
+
+/// Runs one episode on the firmware image under QEMU (see [`run_on_link`]).
 pub fn run_on_firmware(s: &Scenario, seed: u64, image: &Path) -> Result<Episode, LinkError> {
-    let opts = RunOptions {
-        seed,
-        arith: Arith::Fixed,
-        neurons: false,
-    };
+    run_on_link(s, seed, &LinkSpec::Qemu(image.to_path_buf()))
+}
+
+/// The scenario's firmware preset, if its brain is that preset exactly (the firmware knows
+/// only the presets, not a scenario's `[brain]` overrides).
+pub fn checked_preset(s: &Scenario) -> Result<Preset, LinkError> {
     let p = preset(s);
     let same_as_preset = match p {
         Preset::BsnTest => bsn_config(s) == BrainConfig::<4>::bsn_test(),
@@ -159,15 +179,26 @@ pub fn run_on_firmware(s: &Scenario, seed: u64, image: &Path) -> Result<Episode,
         Preset::Ellipsoid => brain_config_2(s) == BrainConfig::ellipsoid(),
         Preset::Rescue => brain_config_2(s) == BrainConfig::rescue(),
     };
-    if !same_as_preset {
-        return Err(LinkError::Unexpected(format!(
+    if same_as_preset {
+        Ok(p)
+    } else {
+        Err(LinkError::Unexpected(format!(
             "the scenario's [brain] overrides change the {p:?} preset; the firmware knows only the presets"
-        )));
+        )))
     }
-    let mut link = QemuLink::start(image, p, seed)?;
-    match p {
-        Preset::BsnTest => run_with::<Fixed, 4>(s, opts, bsn_config(s), Some(&mut link)),
-        _ => run_with::<Fixed, 2>(s, opts, brain_config_2(s), Some(&mut link)),
+}
+
+/// Runs one episode through an open `link`, configured with the scenario's
+/// [`checked_preset`] and `seed` (see [`run_on_link`]).
+pub fn run_linked(s: &Scenario, seed: u64, link: &mut dyn Link) -> Result<Episode, LinkError> {
+    let opts = RunOptions {
+        seed,
+        arith: Arith::Fixed,
+        neurons: false,
+    };
+    match preset(s) {
+        Preset::BsnTest => run_with::<Fixed, 4>(s, opts, bsn_config(s), Some(link)),
+        _ => run_with::<Fixed, 2>(s, opts, brain_config_2(s), Some(link)),
     }
 }
 
@@ -290,7 +321,7 @@ fn run_with<S: Scalar, const N: usize>(
     s: &Scenario,
     opts: RunOptions,
     cfg: BrainConfig<N>,
-    mut link: Option<&mut QemuLink>,
+    mut link: Option<&mut dyn Link>,
 ) -> Result<Episode, LinkError> {
     let mut mismatches = 0u32;
     let mut world = World::new(s, opts.seed);
@@ -313,7 +344,7 @@ fn run_with<S: Scalar, const N: usize>(
         rec.bsn_index = 0;
         let out = brain.step_observed(&frame, &mut rec);
         let t = &out.telemetry;
-        let cmd = match link.as_deref_mut() {
+        let cmd = match link.as_mut() {
             Some(l) => {
                 let (remote, telemetry) = l.step(&frame)?;
                 mismatches += u32::from(telemetry.digest != t.digest || remote != out.command);
@@ -416,6 +447,12 @@ fn run_with<S: Scalar, const N: usize>(
             mismatches == 0 && remote.as_slice() == brain.report(),
         );
         metrics.insert("firmware_digest_mismatches".into(), mismatches as f64);
+        let st = l.stats();
+        metrics.insert("link_retries".into(), st.retries as f64);
+        metrics.insert(
+            "link_frames_dropped".into(),
+            (u64::from(st.decoded.errors()) + st.rejected_by_core + st.stale) as f64,
+        );
     }
     let summary = Summary {
         scenario: s.experiment.name().into(),

@@ -17,3 +17,68 @@ pub fn scenario(name: &str) -> Scenario {
     .collect();
     Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// Whether `qemu-system-arm` and the firmware image are there. Without them a test says so
+/// and passes, unless `FLYBRAIN_REQUIRE_QEMU` is set (`cargo xtask test` sets it after
+/// building the image), which turns a missing prerequisite into a failure.
+pub fn firmware_prerequisites() -> bool {
+    let image = host_sim::link::default_image();
+    let qemu = std::process::Command::new("qemu-system-arm")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let found = image.is_file();
+    if qemu && found {
+        return true;
+    }
+    let why = format!(
+        "qemu-system-arm {}, firmware image {} ({})",
+        if qemu { "found" } else { "missing" },
+        if found { "found" } else { "missing" },
+        image.display()
+    );
+    assert!(
+        std::env::var_os("FLYBRAIN_REQUIRE_QEMU").is_none(),
+        "firmware tests need their prerequisites: {why}"
+    );
+    eprintln!("firmware tests not run: {why}");
+    false
+}
+
+/// The summary less what only a linked run has (`firmware_*`, `link_*`).
+pub fn without_link_entries(s: &host_sim::sim::Summary) -> host_sim::sim::Summary {
+    let mut s = s.clone();
+    s.outcomes
+        .retain(|k, _| !k.starts_with("firmware_") && !k.starts_with("link_"));
+    s.metrics
+        .retain(|k, _| !k.starts_with("firmware_") && !k.starts_with("link_"));
+    s
+}
+
+/// Asserts that `ep`, an episode run behind a link, is the in-process episode: bit-identical
+/// state digests at every robot step (`firmware_bit_identical`), the same recorded steps and
+/// the same summary, less the link's own entries.
+pub fn assert_same_as_in_process(s: &Scenario, seed: u64, ep: &host_sim::sim::Episode) {
+    use host_sim::sim::{Arith, RunOptions, run};
+    let name = s.experiment.name();
+    println!(
+        "{name} seed {seed}: {} robot steps behind the link, {} digest mismatches",
+        ep.summary.robot_steps, ep.summary.metrics["firmware_digest_mismatches"]
+    );
+    assert!(ep.summary.robot_steps > 10, "{name}");
+    assert_eq!(
+        ep.summary.outcomes.get("firmware_bit_identical"),
+        Some(&true),
+        "{name}"
+    );
+    let local = run(
+        s,
+        RunOptions {
+            seed,
+            arith: Arith::Fixed,
+            neurons: false,
+        },
+    );
+    assert_eq!(ep.recording.steps, local.recording.steps, "{name}");
+    assert_eq!(without_link_entries(&ep.summary), local.summary, "{name}");
+}

@@ -5,65 +5,19 @@
 //! builds the image first and sets `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing
 //! prerequisite into a failure; a plain `cargo test` without them says so and passes.
 
-use flybrain_tests::scenario;
+use flybrain_tests::{assert_same_as_in_process, firmware_prerequisites, scenario};
 use host_sim::link::default_image;
-use host_sim::sim::{Arith, RunOptions, run, run_on_firmware};
-
-fn prerequisites() -> bool {
-    let qemu = std::process::Command::new("qemu-system-arm")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let image = default_image().is_file();
-    if qemu && image {
-        return true;
-    }
-    let why = format!(
-        "qemu-system-arm {}, firmware image {} ({})",
-        if qemu { "found" } else { "missing" },
-        if image { "found" } else { "missing" },
-        default_image().display()
-    );
-    assert!(
-        std::env::var_os("FLYBRAIN_REQUIRE_QEMU").is_none(),
-        "firmware equivalence needs its prerequisites: {why}"
-    );
-    eprintln!("firmware equivalence not checked: {why}");
-    false
-}
+use host_sim::sim::run_on_firmware;
 
 fn check(name: &str, seed: u64) {
     let s = scenario(name);
     let ep = run_on_firmware(&s, seed, &default_image()).unwrap_or_else(|e| panic!("{name}: {e}"));
-    println!(
-        "{name} seed {seed}: {} robot steps on the firmware, {} digest mismatches",
-        ep.summary.robot_steps, ep.summary.metrics["firmware_digest_mismatches"]
-    );
-    assert!(ep.summary.robot_steps > 10);
-    assert_eq!(
-        ep.summary.outcomes.get("firmware_bit_identical"),
-        Some(&true)
-    );
-    // And the episode is the in-process one: same steps, same summary (less the link's own
-    // entries).
-    let local = run(
-        &s,
-        RunOptions {
-            seed,
-            arith: Arith::Fixed,
-            neurons: false,
-        },
-    );
-    assert_eq!(ep.recording.steps, local.recording.steps, "{name}");
-    let mut summary = ep.summary.clone();
-    summary.outcomes.remove("firmware_bit_identical");
-    summary.metrics.remove("firmware_digest_mismatches");
-    assert_eq!(summary, local.summary, "{name}");
+    assert_same_as_in_process(&s, seed, &ep);
 }
 
 #[test]
 fn mb_fb_color_rescue_and_bsn_episodes_are_bit_identical_on_the_firmware() {
-    if !prerequisites() {
+    if !firmware_prerequisites() {
         return;
     }
     check("mb", 1);

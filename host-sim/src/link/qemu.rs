@@ -1,0 +1,147 @@
+//! The firmware under QEMU, over its UART on a unix socket.
+//!
+//! QEMU is started as
+//! `qemu-system-arm -cpu cortex-m3 -machine lm3s6965evb -nographic -monitor none
+//! -semihosting-config enable=on,target=native -chardev socket,id=u0,path=SOCK,server=on,wait=on
+//! -serial chardev:u0 -kernel ELF`: a unix socket per link, so that parallel runs never clash on
+//! a port. QEMU is killed when the link is dropped.
+
+use std::os::unix::net::UnixStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use brain_core::{MotorCommand, SensorFrame, TargetReport, Telemetry};
+use hil_protocol::Preset;
+
+use super::{FramedLink, Link, LinkError, LinkStats, POLL, RetryPolicy};
+
+/// The firmware image that `cargo xtask firmware` builds.
+pub fn default_image() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../firmware/target/thumbv7m-none-eabi/release/flybrain-firmware")
+}
+
+/// How long QEMU may take to open its UART socket.
+const BOOT_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The QEMU process; killed, and its socket removed, on drop.
+struct Emulator {
+    child: Child,
+    socket: PathBuf,
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_file(&self.socket);
+    }
+}
+
+/// The firmware under QEMU, with the brain configured, over the UART socket (`T` = a
+/// [`UnixStream`], or one wrapped, e.g. in a [`FaultyTransport`](super::FaultyTransport)).
+pub struct QemuLink<T = UnixStream> {
+    // Field order: the link (socket) closes before the emulator is killed.
+    link: FramedLink<T>,
+    _emulator: Emulator,
+}
+
+impl QemuLink {
+    /// Starts QEMU with `image`, performs the handshake and configures `preset` with `seed`.
+    pub fn start(image: &Path, preset: Preset, seed: u64) -> Result<QemuLink, LinkError> {
+        QemuLink::start_with(image, preset, seed, RetryPolicy::QEMU, |s| s)
+    }
+}
+
+impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
+    /// [`QemuLink::start`] with a retry policy and the UART stream wrapped by `wrap`.
+    pub fn start_with(
+        image: &Path,
+        preset: Preset,
+        seed: u64,
+        policy: RetryPolicy,
+        wrap: impl FnOnce(UnixStream) -> T,
+    ) -> Result<QemuLink<T>, LinkError> {
+        if !image.is_file() {
+            return Err(LinkError::NoImage(image.to_path_buf()));
+        }
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let socket =
+            std::env::temp_dir().join(format!("flybrain-uart-{}-{n}.sock", std::process::id()));
+        let _ = std::fs::remove_file(&socket);
+        let program = "qemu-system-arm";
+        let child = Command::new(program)
+            .args([
+                "-cpu",
+                "cortex-m3",
+                "-machine",
+                "lm3s6965evb",
+                "-nographic",
+                "-monitor",
+                "none",
+                "-semihosting-config",
+                "enable=on,target=native",
+                "-chardev",
+            ])
+            .arg(format!(
+                "socket,id=u0,path={},server=on,wait=on",
+                socket.display()
+            ))
+            .args(["-serial", "chardev:u0", "-kernel"])
+            .arg(image)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .map_err(|e| LinkError::Spawn {
+                program: program.into(),
+                message: e.to_string(),
+            })?;
+        let emulator = Emulator { child, socket };
+        let start = Instant::now();
+        let stream = loop {
+            match UnixStream::connect(&emulator.socket) {
+                Ok(s) => break s,
+                Err(e) if start.elapsed() > BOOT_TIMEOUT => {
+                    return Err(LinkError::Connect {
+                        place: emulator.socket.display().to_string(),
+                        message: format!("{e}: QEMU did not open the firmware's UART"),
+                    });
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(20)),
+            }
+        };
+        stream.set_read_timeout(Some(POLL))?;
+        let place = format!("qemu:{}", image.display());
+        let link = FramedLink::open(wrap(stream), place, policy, preset, seed)?;
+        Ok(QemuLink {
+            link,
+            _emulator: emulator,
+        })
+    }
+
+    /// The link inside (for its transport).
+    pub fn framed(&self) -> &FramedLink<T> {
+        &self.link
+    }
+}
+
+impl<T: std::io::Read + std::io::Write + Send> Link for QemuLink<T> {
+    fn step(&mut self, frame: &SensorFrame) -> Result<(MotorCommand, Telemetry), LinkError> {
+        self.link.step(frame)
+    }
+
+    fn report(&mut self) -> Result<Vec<TargetReport>, LinkError> {
+        self.link.report()
+    }
+
+    fn digest(&mut self) -> Result<u64, LinkError> {
+        self.link.digest()
+    }
+
+    fn stats(&self) -> LinkStats {
+        self.link.stats()
+    }
+}
