@@ -5,7 +5,11 @@
 //!   `thumbv6m-none-eabi` and `thumbv7m-none-eabi`, and the firmware built and booted under QEMU. Ends with one line
 //!   `tests: N passed, N failed` that sums every `cargo test` result.
 //! - `firmware`: build the firmware and run scenario episodes on it under QEMU
-//!   (`lm3s6965evb`), checking them against the in-process brain.
+//!   (`lm3s6965evb`), checking them against the in-process brain, over every kind of link.
+//! - `fuzz [SECONDS]`: the `hil-protocol` decoder fuzz target (`hil-protocol/fuzz`) under
+//!   `cargo fuzz` for SECONDS (default 30; `test` runs it for 20). cargo-fuzz is installed if
+//!   missing; it needs nightly-only compiler flags (sanitizer, coverage), which the stable
+//!   toolchain accepts with `RUSTC_BOOTSTRAP=1`, set for this command only.
 //!
 //! Missing rustup targets are added; a missing `qemu-system-arm` is reported with the command
 //! that installs it.
@@ -24,6 +28,11 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
         Some("firmware") => firmware(),
+        Some("fuzz") => match args.get(1).map(|a| a.parse::<u32>()) {
+            None => fuzz(30),
+            Some(Ok(secs)) => fuzz(secs),
+            Some(Err(_)) => Err(format!("fuzz takes a number of seconds, not {:?}", args[1])),
+        },
         Some("help") | Some("--help") | Some("-h") | None => {
             println!("{}", usage());
             Ok(())
@@ -44,7 +53,8 @@ fn usage() -> &'static str {
      \n\
      commands:\n  \
        test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU\n  \
-       firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb)"
+       firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb)\n  \
+       fuzz [S]   fuzz the hil-protocol frame decoder for S seconds (default 30)"
 }
 
 fn root() -> PathBuf {
@@ -210,6 +220,7 @@ fn test() -> Result<(), String> {
                 ]),
             )?;
         }
+        fuzz(20)?;
         Ok(())
     })();
     println!("tests: {} passed, {} failed", totals.passed, totals.failed);
@@ -261,11 +272,49 @@ fn firmware() -> Result<(), String> {
     qemu_available()?;
     let mut totals = Totals::default();
     cargo_test_env(
-        "firmware under QEMU: episodes bit-identical to the in-process brain",
-        &["--release", "-p", "flybrain-tests", "--test", "firmware"],
+        "firmware under QEMU: episodes bit-identical to the in-process brain, over every link",
+        &[
+            "--release",
+            "-p",
+            "flybrain-tests",
+            "--test",
+            "firmware",
+            "--test",
+            "links",
+        ],
         &[("FLYBRAIN_REQUIRE_QEMU", "1")],
         &mut totals,
     )?;
     println!("tests: {} passed, {} failed", totals.passed, totals.failed);
     Ok(())
+}
+
+/// Runs the decoder fuzz target for `secs` seconds; a crash fails (its input is kept in
+/// `hil-protocol/fuzz/artifacts/`).
+fn fuzz(secs: u32) -> Result<(), String> {
+    let have = cargo()
+        .args(["fuzz", "--version"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !have {
+        run(
+            "cargo install cargo-fuzz",
+            cargo().args(["install", "cargo-fuzz", "--locked"]),
+        )?;
+    }
+    run(
+        &format!("fuzz the hil-protocol decoder for {secs} s"),
+        cargo()
+            .current_dir(root().join("hil-protocol/fuzz"))
+            .env("RUSTC_BOOTSTRAP", "1")
+            .args([
+                "fuzz",
+                "run",
+                "decoder",
+                "--",
+                &format!("-max_total_time={secs}"),
+            ]),
+    )
 }
