@@ -99,6 +99,156 @@ pub fn write_figures(rec: &Recording, out_dir: &Path) -> Result<Vec<PathBuf>, Fi
     Ok(written)
 }
 
+/// A horizontal bar chart of a few measured quantities (robot steps per second of each link,
+/// bytes of flash and RAM against a budget): one bar per row, its value written at its end.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bars {
+    /// Title.
+    pub title: String,
+    /// Subtitle: how it was measured.
+    pub subtitle: String,
+    /// The x axis, with its unit.
+    pub x_label: String,
+    /// Rows, top to bottom: name, value (> 0 on a log axis), the text at the bar's end.
+    pub rows: Vec<(String, f64, String)>,
+    /// A logarithmic x axis (values that differ by orders of magnitude).
+    pub log: bool,
+    /// A vertical reference line (a budget) and its label.
+    pub limit: Option<(f64, String)>,
+}
+
+/// Writes `bars` as `NAME.svg` and `NAME.png` into `out_dir`; returns the two paths.
+pub fn write_bars(bars: &Bars, out_dir: &Path, name: &str) -> Result<Vec<PathBuf>, FigureError> {
+    std::fs::create_dir_all(out_dir).map_err(|e| FigureError::new(out_dir, e))?;
+    register_fonts().map_err(|e| FigureError::new(out_dir, e))?;
+    let size = (
+        1200,
+        TITLE_H + X_AXIS_H + 40 + 70 * bars.rows.len().max(1) as u32,
+    );
+    let svg = out_dir.join(format!("{name}.svg"));
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        draw_bars(&root, bars)
+            .and_then(|()| root.present())
+            .map_err(|e| FigureError::new(&svg, e))?;
+    }
+    let png = out_dir.join(format!("{name}.png"));
+    {
+        let root = PngBackend(BitMapBackend::new(&png, size)).into_drawing_area();
+        draw_bars(&root, bars)
+            .and_then(|()| root.present())
+            .map_err(|e| FigureError::new(&png, e))?;
+    }
+    Ok(vec![svg, png])
+}
+
+/// `v` rounded, with thin spaces between thousands (`12 500`).
+fn thousands(v: f64) -> String {
+    let digits = format!("{:.0}", v.abs());
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push('\u{2009}');
+        }
+        out.push(c);
+    }
+    if v < 0.0 { format!("-{out}") } else { out }
+}
+
+/// Width of the row-name column of a bar chart.
+const BAR_NAME_W: u32 = 250;
+
+fn draw_bars<DB: DrawingBackend>(root: &Area<DB>, bars: &Bars) -> DResult<DB> {
+    root.fill(&WHITE)?;
+    let (title, body) = root.split_vertically(TITLE_H);
+    draw_title(&title, &bars.title, &bars.subtitle)?;
+    let n = bars.rows.len().max(1);
+    let values = bars
+        .rows
+        .iter()
+        .map(|r| r.1)
+        .chain(bars.limit.iter().map(|l| l.0))
+        .filter(|v| v.is_finite() && (!bars.log || *v > 0.0));
+    let hi = values.clone().fold(f64::MIN, f64::max);
+    let lo = values.fold(f64::MAX, f64::min);
+    let (hi, lo) = if hi < lo { (1.0, 1.0) } else { (hi, lo) };
+    let color = |i: usize| PALETTE[i % PALETTE.len()];
+    let names = |v: &f64| {
+        let i = (n as f64 - 0.5 - v).round();
+        if (v - (n as f64 - 0.5 - i)).abs() < 1e-6 && i >= 0.0 {
+            bars.rows
+                .get(i as usize)
+                .map_or(String::new(), |r| r.0.clone())
+        } else {
+            String::new()
+        }
+    };
+    let y_range = 0.0..n as f64;
+    // Rows from the top: row i is centred at n - 0.5 - i.
+    let y_keys: Vec<f64> = (0..n).map(|i| n as f64 - 0.5 - i as f64).collect();
+    macro_rules! chart_body {
+        ($chart:ident, $x0:expr) => {{
+            $chart
+                .configure_mesh()
+                .x_desc(bars.x_label.as_str())
+                .label_style(txt(16))
+                .axis_desc_style(txt(17))
+                .bold_line_style(GRID_BOLD)
+                .light_line_style(GRID_LIGHT)
+                .disable_y_mesh()
+                .x_label_formatter(&|v: &f64| thousands(*v))
+                .y_labels(n * 2 + 1)
+                .y_label_formatter(&names)
+                .draw()?;
+            for (i, (_, v, text)) in bars.rows.iter().enumerate() {
+                let yc = y_keys[i];
+                $chart.draw_series(std::iter::once(Rectangle::new(
+                    [($x0, yc - 0.32), (*v, yc + 0.32)],
+                    color(i).filled(),
+                )))?;
+                $chart.draw_series(std::iter::once(Text::new(
+                    format!("  {text}"),
+                    (*v, yc),
+                    anchored(txt(17).color(&C_INK), HPos::Left, VPos::Center),
+                )))?;
+            }
+            if let Some((x, label)) = &bars.limit {
+                $chart.draw_series(std::iter::once(DashedPathElement::new(
+                    vec![(*x, 0.0), (*x, n as f64)],
+                    10,
+                    6,
+                    stroke(C_RED, 2),
+                )))?;
+                $chart.draw_series(std::iter::once(Text::new(
+                    format!(" {label}"),
+                    (*x, n as f64 - 0.05),
+                    anchored(txt(16).color(&C_RED), HPos::Left, VPos::Top),
+                )))?;
+            }
+        }};
+    }
+    let mut builder = ChartBuilder::on(&body);
+    builder
+        .margin_top(10)
+        .margin_bottom(8)
+        .margin_left(12)
+        .margin_right(40)
+        .x_label_area_size(X_AXIS_H)
+        .y_label_area_size(BAR_NAME_W);
+    if bars.log {
+        // Whole decades around the data, with room for the value text at the longest bar.
+        let x0 = 10f64.powf(lo.log10().floor());
+        let x1 = 10f64.powf((hi * 20.0).log10().ceil());
+        let mut chart = builder.build_cartesian_2d((x0..x1).log_scale(), y_range)?;
+        chart_body!(chart, x0);
+    } else {
+        let x1 = hi * 1.3;
+        let mut chart = builder.build_cartesian_2d(0.0..x1, y_range)?;
+        chart_body!(chart, 0.0);
+    }
+    Ok(())
+}
+
 // ---------------------------------------------------------------------------------------------
 // Fonts, colours, styles
 

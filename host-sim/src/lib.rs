@@ -9,7 +9,8 @@
 //! | [`scenario`] | scenario files (TOML) and their validation |
 //! | [`world`] | arena, P3-AT physics, sonar, odometry error, virtual sensors, battery |
 //! | [`sim`] | one episode: sense, step the brain, act, record |
-//! | [`link`] | the brain on the firmware under QEMU, over `hil-protocol` |
+//! | [`link`] | the brain behind a link (QEMU, TCP, serial), over `hil-protocol` |
+//! | [`throughput`] | robot steps per second through each link |
 //! | [`outcomes`] | the paper's expected results, judged per episode |
 //! | [`record`] | the recorded data |
 //! | [`output`] | config.toml, steps.csv, neurons.csv, summary.json |
@@ -24,6 +25,7 @@ pub mod output;
 pub mod record;
 pub mod scenario;
 pub mod sim;
+pub mod throughput;
 pub mod world;
 
 pub use brain_core as brain;

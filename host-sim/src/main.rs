@@ -92,6 +92,20 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         jobs: usize,
     },
+    /// Time episodes through each link (robot steps per second) and draw the comparison.
+    Throughput {
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Links to compare (repeat the option), as for `run --link`.
+        #[arg(long = "link", value_parser = parse_link, default_values = ["inproc", "qemu"])]
+        links: Vec<LinkSpec>,
+        /// Episodes per link (seeds 1..=N), run one after the other.
+        #[arg(long, default_value_t = 10)]
+        episodes: u64,
+        /// Output directory (created): throughput.csv, throughput.json, throughput.{svg,png}.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// List the scenarios and what each reproduces.
     List {
         /// The scenarios directory.
@@ -205,6 +219,30 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 );
             }
             say!("wrote batch.csv and batch.json to {}", out.display());
+            Ok(())
+        }
+        Command::Throughput {
+            scenario,
+            links,
+            episodes,
+            out,
+        } => {
+            let s = Scenario::load(&scenario)?;
+            let mut rows = Vec::new();
+            for spec in &links {
+                let r = host_sim::throughput::measure(&s, spec, 1, episodes)?;
+                say!(
+                    "  {:<28} {:>5} robot steps in {:7.3} s = {:>9.0} steps/s (open {:.3} s)",
+                    r.link,
+                    r.robot_steps,
+                    r.seconds,
+                    r.steps_per_s,
+                    r.open_s
+                );
+                rows.push(r);
+            }
+            let files = host_sim::throughput::write_throughput(&out, s.experiment.name(), &rows)?;
+            say!("wrote {} files to {}", files.len(), out.display());
             Ok(())
         }
         Command::Table {
