@@ -12,9 +12,11 @@
     clippy::arithmetic_side_effects
 )]
 
+mod command;
 mod error;
 mod frame;
 
+pub use command::{Arg, Command, MAX_INT_ARG, Phase, RawCommand, arg_type, cmd};
 pub use error::{DecodeError, EncodeError, ParseError};
 pub use frame::{
     CHECKSUM_LEN, COUNT_LEN, HEADER, HEADER_LEN, HEADER0, HEADER1, ID_LEN, MAX_COUNT, MAX_DATA_LEN,
