@@ -15,6 +15,7 @@
 mod command;
 mod error;
 mod frame;
+pub mod units;
 
 pub use command::{Arg, Command, MAX_INT_ARG, Phase, RawCommand, arg_type, cmd};
 pub use error::{DecodeError, EncodeError, ParseError};
