@@ -16,7 +16,9 @@
 //! | [`output`] | config.toml, steps.csv, neurons.csv, summary.json |
 //! | [`figures`] | the paper's figures (SVG and PNG) |
 //! | [`batch`] | many seeds in parallel, success rates with confidence intervals |
+//! | [`accuracy`] | fixed point against `f64`, the same brain code |
 
+pub mod accuracy;
 pub mod batch;
 pub mod figures;
 pub mod link;

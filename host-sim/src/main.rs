@@ -92,6 +92,24 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         jobs: usize,
     },
+    /// Compare fixed point with f64 on every scenario: spikes within ±1 network step, plastic
+    /// weights, EB estimate, behavior (lockstep on the same sensor frames) and outcomes
+    /// (each arithmetic's own episode).
+    Accuracy {
+        /// Seeds, inclusive: A..B.
+        #[arg(long, value_parser = parse_seeds, default_value = "1..20")]
+        seeds: (u64, u64),
+        /// The scenarios directory.
+        #[arg(long, default_value = "scenarios")]
+        dir: PathBuf,
+        /// Run every scenario for this many robot steps instead of its own count (the episode
+        /// still ends when the robot is home and has reported).
+        #[arg(long)]
+        robot_steps: Option<u32>,
+        /// Output directory (created): accuracy.csv, accuracy.json, accuracy.md.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Time episodes through each link (robot steps per second) and draw the comparison.
     Throughput {
         /// The scenario file.
@@ -219,6 +237,37 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 );
             }
             say!("wrote batch.csv and batch.json to {}", out.display());
+            Ok(())
+        }
+        Command::Accuracy {
+            seeds,
+            dir,
+            robot_steps,
+            out,
+        } => {
+            use host_sim::accuracy;
+            let mut all = Vec::new();
+            let mut per_scenario = Vec::new();
+            let mut yardstick = Vec::new();
+            for path in scenario_files(&dir)? {
+                let mut s = Scenario::load(&path)?;
+                if let Some(n) = robot_steps {
+                    s.robot_steps = n;
+                }
+                let rows =
+                    host_sim::accuracy::compare_seeds(&s, seeds.0, seeds.1, accuracy::compare);
+                per_scenario.push(accuracy::aggregate(&rows));
+                all.extend(rows);
+                let rows = accuracy::compare_seeds(&s, seeds.0, seeds.1, accuracy::compare_f32);
+                yardstick.push(accuracy::aggregate(&rows));
+            }
+            say!("fixed point vs f64:\n{}", accuracy::table(&per_scenario));
+            say!(
+                "f32 vs f64 (the yardstick):\n{}",
+                accuracy::table(&yardstick)
+            );
+            let files = host_sim::accuracy::write_accuracy(&out, &all, &per_scenario)?;
+            say!("wrote {} files to {}", files.len(), out.display());
             Ok(())
         }
         Command::Throughput {

@@ -1,0 +1,468 @@
+//! Fixed point against `f64`: the same brain code in both arithmetics.
+//!
+//! Two comparisons per scenario and seed:
+//! - **Lockstep.** The fixed-point brain drives the robot; an `f64` brain built from the same
+//!   configuration and seed is stepped with the very same sensor frames. Every network step's
+//!   spikes of both are recorded, and per robot step the plastic weights, the EB estimate and
+//!   the chosen behavior are compared. The two brains share their noise bit for bit (integer
+//!   generator), so every difference is arithmetic.
+//! - **Closed loop.** The episode run in each arithmetic on its own (as `host-sim run
+//!   --arith`): whether each of the scenario's outcomes comes out the same.
+//!
+//! Spike matching: per neuron, the two spike trains are matched greedily in time order, a
+//! fixed-point spike pairing with an `f64` spike at most one network step away; the matched
+//! fraction is `matched / max(spikes_fixed, spikes_f64)` (an extra spike on either side counts
+//! against it).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use brain_core::io::{Behavior, Reason};
+use brain_core::mb::MbNeuron;
+use brain_core::{Brain, BrainConfig, Bsn, Fixed, MushroomBody, Observer, Scalar};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::output::OutputError;
+use crate::scenario::{Experiment, Scenario};
+use crate::sim::{Arith, RunOptions, brain_config_2, bsn_config, run};
+use crate::world::World;
+
+/// Spike trains of one brain: per network, per neuron, the network steps it spiked at.
+#[derive(Clone, Debug, Default)]
+struct SpikeLog {
+    mb_step: u32,
+    bsn_step: u32,
+    mb: Vec<Vec<u32>>,
+    bsn: Vec<Vec<u32>>,
+}
+
+const MB_NEURONS: [MbNeuron; 6] = [
+    MbNeuron::Odor(0),
+    MbNeuron::Odor(1),
+    MbNeuron::Punishment,
+    MbNeuron::Reward,
+    MbNeuron::Escape,
+    MbNeuron::Approach,
+];
+
+impl<S: Scalar> Observer<S> for SpikeLog {
+    fn mb_step<const O: usize>(&mut self, mb: &MushroomBody<S, O>) {
+        self.mb_step += 1;
+        self.mb.resize(MB_NEURONS.len(), Vec::new());
+        for (k, &n) in MB_NEURONS.iter().enumerate() {
+            if mb.spiked(n) {
+                self.mb[k].push(self.mb_step);
+            }
+        }
+    }
+
+    fn bsn_step<const N: usize>(&mut self, bsn: &Bsn<S, N>) {
+        self.bsn_step += 1;
+        self.bsn.resize(2 * N, Vec::new());
+        let spiked = bsn.input_spiked().iter().chain(bsn.wta_spiked().iter());
+        for (k, &s) in spiked.enumerate() {
+            if s {
+                self.bsn[k].push(self.bsn_step);
+            }
+        }
+    }
+}
+
+/// Spikes of one network in both arithmetics and how many matched within ±1 network step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct SpikeMatch {
+    /// Spikes of the fixed-point brain.
+    pub fixed: u64,
+    /// Spikes of the `f64` brain.
+    pub f64: u64,
+    /// Pairs within ±1 network step.
+    pub matched: u64,
+}
+
+impl SpikeMatch {
+    /// `matched / max(fixed, f64)`, 1 when neither spiked.
+    pub fn fraction(&self) -> f64 {
+        let n = self.fixed.max(self.f64);
+        if n == 0 {
+            1.0
+        } else {
+            self.matched as f64 / n as f64
+        }
+    }
+
+    fn add(&mut self, o: SpikeMatch) {
+        self.fixed += o.fixed;
+        self.f64 += o.f64;
+        self.matched += o.matched;
+    }
+}
+
+/// Greedy matching of two sorted spike-time lists within ±`tol` steps.
+fn match_trains(a: &[u32], b: &[u32], tol: u32) -> u64 {
+    let (mut i, mut j, mut m) = (0, 0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i].abs_diff(b[j]) <= tol {
+            m += 1;
+            i += 1;
+            j += 1;
+        } else if a[i] < b[j] {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+    m
+}
+
+fn compare_trains(fixed: &[Vec<u32>], reference: &[Vec<u32>]) -> SpikeMatch {
+    let empty = Vec::new();
+    let n = fixed.len().max(reference.len());
+    let mut out = SpikeMatch::default();
+    for k in 0..n {
+        let a = fixed.get(k).unwrap_or(&empty);
+        let b = reference.get(k).unwrap_or(&empty);
+        out.add(SpikeMatch {
+            fixed: a.len() as u64,
+            f64: b.len() as u64,
+            matched: match_trains(a, b, 1),
+        });
+    }
+    out
+}
+
+/// One scenario and seed, fixed point against `f64`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SeedAccuracy {
+    /// Scenario.
+    pub scenario: String,
+    /// Seed.
+    pub seed: u64,
+    /// Robot steps compared in lockstep.
+    pub robot_steps: u32,
+    /// MB spikes.
+    pub mb_spikes: SpikeMatch,
+    /// BSN spikes (input and WTA neurons).
+    pub bsn_spikes: SpikeMatch,
+    /// Largest difference of an MB plastic weight over the episode.
+    pub max_weight_diff: f64,
+    /// Largest distance between the two EB position estimates, in mm.
+    pub max_eb_diff_mm: f64,
+    /// The distance at the last robot step, in mm.
+    pub final_eb_diff_mm: f64,
+    /// Robot steps in which both chose the same behavior.
+    pub same_behavior: u32,
+    /// Robot steps in which both chose the same behavior for the same reason.
+    pub same_behavior_and_reason: u32,
+    /// Per outcome of the closed-loop episodes: whether both arithmetics agree.
+    pub outcomes_agree: BTreeMap<String, bool>,
+}
+
+fn lockstep<S: Scalar, const N: usize>(
+    s: &Scenario,
+    seed: u64,
+    cfg: &BrainConfig<N>,
+) -> SeedAccuracy {
+    let mut world = World::new(s, seed);
+    let mut fixed = Brain::<S, N>::new(cfg, seed);
+    let mut reference = Brain::<f64, N>::new(cfg, seed);
+    let (mut log_fixed, mut log_ref) = (SpikeLog::default(), SpikeLog::default());
+    let mut acc = SeedAccuracy {
+        scenario: s.experiment.name().into(),
+        seed,
+        robot_steps: 0,
+        mb_spikes: SpikeMatch::default(),
+        bsn_spikes: SpikeMatch::default(),
+        max_weight_diff: 0.0,
+        max_eb_diff_mm: 0.0,
+        final_eb_diff_mm: 0.0,
+        same_behavior: 0,
+        same_behavior_and_reason: 0,
+        outcomes_agree: BTreeMap::new(),
+    };
+    let unit = brain_core::eb::UNIT_MM as f64;
+    let (mut homing_seen, mut at_home) = (false, 0);
+    for step in 1..=s.robot_steps {
+        let frame = world.sense(step);
+        let a = fixed.step_observed(&frame, &mut log_fixed);
+        let b = reference.step_observed(&frame, &mut log_ref);
+        acc.robot_steps = step;
+        for o in 0..brain_core::io::ODORS {
+            for p in 0..2 {
+                let d =
+                    (fixed.mb().weight(o, p).to_f64() - reference.mb().weight(o, p).to_f64()).abs();
+                acc.max_weight_diff = acc.max_weight_diff.max(d);
+            }
+        }
+        let (fx, fy) = fixed.eb().position();
+        let (rx, ry) = reference.eb().position();
+        let d = (fx.to_f64() - rx.to_f64()).hypot(fy.to_f64() - ry.to_f64()) * unit;
+        acc.max_eb_diff_mm = acc.max_eb_diff_mm.max(d);
+        acc.final_eb_diff_mm = d;
+        let (ca, cb) = (&a.command, &b.command);
+        acc.same_behavior += u32::from(ca.behavior == cb.behavior);
+        acc.same_behavior_and_reason +=
+            u32::from((ca.behavior, ca.reason) == (cb.behavior, cb.reason));
+        world.execute(ca);
+        // The episode ends where `run` ends it: home, and the report given.
+        homing_seen |= ca.behavior == Behavior::Homing;
+        if ca.behavior == Behavior::Rest && ca.reason == Reason::Eb && homing_seen {
+            at_home += 1;
+            if at_home >= 2 {
+                break;
+            }
+        }
+    }
+    acc.mb_spikes = compare_trains(&log_fixed.mb, &log_ref.mb);
+    acc.bsn_spikes = compare_trains(&log_fixed.bsn, &log_ref.bsn);
+    acc
+}
+
+/// Compares `f32` with `f64` in lockstep on one scenario and seed, the yardstick of what a
+/// float port would give (no closed-loop outcomes: `host-sim run` has no `f32`).
+pub fn compare_f32(s: &Scenario, seed: u64) -> SeedAccuracy {
+    match s.experiment {
+        Experiment::Bsn => lockstep::<f32, 4>(s, seed, &bsn_config(s)),
+        _ => lockstep::<f32, 2>(s, seed, &brain_config_2(s)),
+    }
+}
+
+/// Compares the two arithmetics on one scenario and seed.
+pub fn compare(s: &Scenario, seed: u64) -> SeedAccuracy {
+    let mut acc = match s.experiment {
+        Experiment::Bsn => lockstep::<Fixed, 4>(s, seed, &bsn_config(s)),
+        _ => lockstep::<Fixed, 2>(s, seed, &brain_config_2(s)),
+    };
+    let opts = |arith| RunOptions {
+        seed,
+        arith,
+        neurons: false,
+    };
+    let a = run(s, opts(Arith::Fixed)).summary.outcomes;
+    let b = run(s, opts(Arith::F64)).summary.outcomes;
+    acc.outcomes_agree = a
+        .iter()
+        .map(|(k, v)| (k.clone(), b.get(k) == Some(v)))
+        .collect();
+    acc
+}
+
+/// One scenario over its seeds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ScenarioAccuracy {
+    /// Scenario.
+    pub scenario: String,
+    /// Seeds compared.
+    pub seeds: u64,
+    /// Robot steps compared in lockstep, over all seeds.
+    pub robot_steps: u64,
+    /// MB spikes, over all seeds.
+    pub mb_spikes: SpikeMatch,
+    /// MB spikes matched within ±1 network step.
+    pub mb_matched: f64,
+    /// BSN spikes, over all seeds.
+    pub bsn_spikes: SpikeMatch,
+    /// BSN spikes matched within ±1 network step.
+    pub bsn_matched: f64,
+    /// Largest plastic-weight difference of any seed.
+    pub max_weight_diff: f64,
+    /// Largest EB difference of any seed at any step, in mm.
+    pub max_eb_diff_mm: f64,
+    /// Largest EB difference of any seed at its last step, in mm.
+    pub max_final_eb_diff_mm: f64,
+    /// Fraction of robot steps with the same behavior.
+    pub same_behavior: f64,
+    /// Fraction of robot steps with the same behavior and reason.
+    pub same_behavior_and_reason: f64,
+    /// Per outcome, the fraction of seeds in which both arithmetics agree.
+    pub outcomes_agree: BTreeMap<String, f64>,
+}
+
+/// Aggregates the seeds of one scenario.
+pub fn aggregate(rows: &[SeedAccuracy]) -> ScenarioAccuracy {
+    let mut mb = SpikeMatch::default();
+    let mut bsn = SpikeMatch::default();
+    let mut agree: BTreeMap<String, (u64, u64)> = BTreeMap::new();
+    let (mut steps, mut same, mut same_r) = (0u64, 0u64, 0u64);
+    for r in rows {
+        mb.add(r.mb_spikes);
+        bsn.add(r.bsn_spikes);
+        steps += u64::from(r.robot_steps);
+        same += u64::from(r.same_behavior);
+        same_r += u64::from(r.same_behavior_and_reason);
+        for (k, &v) in &r.outcomes_agree {
+            let e = agree.entry(k.clone()).or_default();
+            e.0 += u64::from(v);
+            e.1 += 1;
+        }
+    }
+    let frac = |a: u64, b: u64| if b == 0 { 1.0 } else { a as f64 / b as f64 };
+    let max = |f: fn(&SeedAccuracy) -> f64| rows.iter().map(f).fold(0.0, f64::max);
+    ScenarioAccuracy {
+        scenario: rows.first().map_or(String::new(), |r| r.scenario.clone()),
+        seeds: rows.len() as u64,
+        robot_steps: steps,
+        mb_spikes: mb,
+        mb_matched: mb.fraction(),
+        bsn_spikes: bsn,
+        bsn_matched: bsn.fraction(),
+        max_weight_diff: max(|r| r.max_weight_diff),
+        max_eb_diff_mm: max(|r| r.max_eb_diff_mm),
+        max_final_eb_diff_mm: max(|r| r.final_eb_diff_mm),
+        same_behavior: frac(same, steps),
+        same_behavior_and_reason: frac(same_r, steps),
+        outcomes_agree: agree
+            .into_iter()
+            .map(|(k, (a, n))| (k, frac(a, n)))
+            .collect(),
+    }
+}
+
+/// Compares seeds `first..=last` of `s`, in parallel, with `compare` ([`compare`] or
+/// [`compare_f32`]).
+pub fn compare_seeds(
+    s: &Scenario,
+    first: u64,
+    last: u64,
+    compare: fn(&Scenario, u64) -> SeedAccuracy,
+) -> Vec<SeedAccuracy> {
+    (first..=last)
+        .collect::<Vec<_>>()
+        .par_iter()
+        .map(|&seed| compare(s, seed))
+        .collect()
+}
+
+/// The Markdown table of `rows` (one line per scenario).
+pub fn table(rows: &[ScenarioAccuracy]) -> String {
+    let mut t = String::from(
+        "| scenario | seeds | robot steps | MB spikes ±1 step | BSN spikes ±1 step | max weight diff | max EB diff (mm) | same behavior | outcomes agree |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let agree = r
+            .outcomes_agree
+            .iter()
+            .map(|(k, v)| format!("`{k}` {:.0} %", 100.0 * v))
+            .collect::<Vec<_>>()
+            .join(", ");
+        t.push_str(&format!(
+            "| {} | {} | {} | {:.2} % of {} | {:.2} % of {} | {:.4} | {:.2} | {:.2} % | {} |\n",
+            r.scenario,
+            r.seeds,
+            r.robot_steps,
+            100.0 * r.mb_matched,
+            r.mb_spikes.fixed.max(r.mb_spikes.f64),
+            100.0 * r.bsn_matched,
+            r.bsn_spikes.fixed.max(r.bsn_spikes.f64),
+            r.max_weight_diff,
+            r.max_eb_diff_mm,
+            100.0 * r.same_behavior,
+            agree
+        ));
+    }
+    t
+}
+
+/// Writes `accuracy.csv` (a row per scenario and seed), `accuracy.json` (per scenario) and
+/// `accuracy.md` (the table) into `dir`.
+pub fn write_accuracy(
+    dir: &Path,
+    seeds: &[SeedAccuracy],
+    scenarios: &[ScenarioAccuracy],
+) -> Result<Vec<PathBuf>, OutputError> {
+    let fail = |p: &Path, e: &dyn std::fmt::Display| OutputError {
+        path: p.to_path_buf(),
+        message: e.to_string(),
+    };
+    std::fs::create_dir_all(dir).map_err(|e| fail(dir, &e))?;
+    let csv_path = dir.join("accuracy.csv");
+    let write_csv = || -> Result<(), Box<dyn std::error::Error>> {
+        let mut w = csv::Writer::from_path(&csv_path)?;
+        w.write_record([
+            "scenario",
+            "seed",
+            "robot_steps",
+            "mb_spikes_fixed",
+            "mb_spikes_f64",
+            "mb_matched",
+            "bsn_spikes_fixed",
+            "bsn_spikes_f64",
+            "bsn_matched",
+            "max_weight_diff",
+            "max_eb_diff_mm",
+            "final_eb_diff_mm",
+            "same_behavior",
+            "same_behavior_and_reason",
+            "outcomes_disagreeing",
+        ])?;
+        for r in seeds {
+            let disagree = r
+                .outcomes_agree
+                .iter()
+                .filter(|(_, v)| !**v)
+                .map(|(k, _)| k.as_str())
+                .collect::<Vec<_>>()
+                .join(" ");
+            w.write_record([
+                r.scenario.clone(),
+                r.seed.to_string(),
+                r.robot_steps.to_string(),
+                r.mb_spikes.fixed.to_string(),
+                r.mb_spikes.f64.to_string(),
+                r.mb_spikes.matched.to_string(),
+                r.bsn_spikes.fixed.to_string(),
+                r.bsn_spikes.f64.to_string(),
+                r.bsn_spikes.matched.to_string(),
+                r.max_weight_diff.to_string(),
+                r.max_eb_diff_mm.to_string(),
+                r.final_eb_diff_mm.to_string(),
+                r.same_behavior.to_string(),
+                r.same_behavior_and_reason.to_string(),
+                disagree,
+            ])?;
+        }
+        w.flush()?;
+        Ok(())
+    };
+    write_csv().map_err(|e| fail(&csv_path, &e))?;
+    let json_path = dir.join("accuracy.json");
+    let json = serde_json::to_string_pretty(scenarios).map_err(|e| fail(&json_path, &e))?;
+    std::fs::write(&json_path, json + "\n").map_err(|e| fail(&json_path, &e))?;
+    let md_path = dir.join("accuracy.md");
+    std::fs::write(&md_path, table(scenarios)).map_err(|e| fail(&md_path, &e))?;
+    Ok(vec![csv_path, json_path, md_path])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spike_trains_match_within_one_step_one_to_one() {
+        assert_eq!(match_trains(&[10, 20, 30], &[11, 20, 32], 1), 2);
+        assert_eq!(match_trains(&[10, 11], &[10], 1), 1);
+        assert_eq!(match_trains(&[], &[5], 1), 0);
+        let m = compare_trains(&[vec![10, 20], vec![]], &[vec![10, 21], vec![7]]);
+        assert_eq!(
+            m,
+            SpikeMatch {
+                fixed: 2,
+                f64: 3,
+                matched: 2
+            }
+        );
+        assert!((m.fraction() - 2.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_mb_scenario_agrees_in_both_arithmetics_within_the_goals() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/mb.toml");
+        let s = Scenario::load(&path).unwrap();
+        let r = aggregate(&[compare(&s, 1)]);
+        assert!(r.robot_steps > 100);
+        assert!(r.mb_spikes.fixed > 100, "{r:?}");
+        assert!(r.mb_matched >= 0.99, "{r:?}");
+        assert!(r.same_behavior >= 0.99, "{r:?}");
+    }
+}
