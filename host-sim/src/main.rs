@@ -245,28 +245,27 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             robot_steps,
             out,
         } => {
-            use host_sim::accuracy;
+            use host_sim::accuracy::{self, Comparison};
             let mut all = Vec::new();
-            let mut per_scenario = Vec::new();
-            let mut yardstick = Vec::new();
+            let mut sections: Vec<(Comparison, Vec<accuracy::ScenarioAccuracy>)> =
+                Comparison::ALL.iter().map(|&c| (c, Vec::new())).collect();
             for path in scenario_files(&dir)? {
                 let mut s = Scenario::load(&path)?;
                 if let Some(n) = robot_steps {
                     s.robot_steps = n;
                 }
-                let rows =
-                    host_sim::accuracy::compare_seeds(&s, seeds.0, seeds.1, accuracy::compare);
-                per_scenario.push(accuracy::aggregate(&rows));
-                all.extend(rows);
-                let rows = accuracy::compare_seeds(&s, seeds.0, seeds.1, accuracy::compare_f32);
-                yardstick.push(accuracy::aggregate(&rows));
+                for (c, rows) in &mut sections {
+                    let seeds = accuracy::compare_seeds(&s, seeds.0, seeds.1, *c);
+                    rows.push(accuracy::aggregate(&seeds));
+                    if *c == Comparison::FixedVsF64 {
+                        all.extend(seeds);
+                    }
+                }
             }
-            say!("fixed point vs f64:\n{}", accuracy::table(&per_scenario));
-            say!(
-                "f32 vs f64 (the yardstick):\n{}",
-                accuracy::table(&yardstick)
-            );
-            let files = host_sim::accuracy::write_accuracy(&out, &all, &per_scenario)?;
+            for (c, rows) in &sections {
+                say!("{}:\n{}", c.title(), accuracy::table(rows));
+            }
+            let files = accuracy::write_accuracy(&out, &all, &sections)?;
             say!("wrote {} files to {}", files.len(), out.display());
             Ok(())
         }
