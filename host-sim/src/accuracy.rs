@@ -532,14 +532,23 @@ mod tests {
         let s = Scenario::load(&path).unwrap();
         let fixed = aggregate(&[compare(&s, 1)]);
         let fine = aggregate(&[compare_fine_step(&s, 1)]);
-        assert!(fixed.robot_steps > 100 && fixed.mb_spikes.f64 > 100, "{fixed:?}");
+        assert!(
+            fixed.robot_steps > 100 && fixed.mb_spikes.f64 > 100,
+            "{fixed:?}"
+        );
         // The rates agree (within 2 %), the timing mostly (within one network step), and
         // much better than f64 agrees with itself at a finer step.
         let (a, b) = (fixed.mb_spikes.fixed as f64, fixed.mb_spikes.f64 as f64);
         assert!((a - b).abs() / b < 0.02, "{fixed:?}");
         assert!(fixed.mb_matched > 0.8, "{fixed:?}");
-        assert!(fixed.mb_matched > fine.mb_matched + 0.3, "{fixed:?} {fine:?}");
-        assert!(fixed.same_behavior > fine.same_behavior, "{fixed:?} {fine:?}");
+        assert!(
+            fixed.mb_matched > fine.mb_matched + 0.3,
+            "{fixed:?} {fine:?}"
+        );
+        assert!(
+            fixed.same_behavior > fine.same_behavior,
+            "{fixed:?} {fine:?}"
+        );
         // Path integration does not drift apart.
         assert!(fixed.max_eb_diff_mm < 1.0, "{fixed:?}");
     }

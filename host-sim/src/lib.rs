@@ -17,11 +17,13 @@
 //! | [`figures`] | the paper's figures (SVG and PNG) |
 //! | [`batch`] | many seeds in parallel, success rates with confidence intervals |
 //! | [`accuracy`] | fixed point against `f64`, the same brain code |
+//! | [`neuron_trace`] | one neuron under a current protocol, for comparison with other simulators |
 
 pub mod accuracy;
 pub mod batch;
 pub mod figures;
 pub mod link;
+pub mod neuron_trace;
 pub mod outcomes;
 pub mod output;
 pub mod record;

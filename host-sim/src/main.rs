@@ -110,6 +110,33 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Trace one Izhikevich neuron under a current protocol (v, u and spikes per network
+    /// step), to compare the core with an independent simulator.
+    Neuron {
+        /// `constant:I`, `ramp[:SLOPE[:START]]` (Izhikevich's class-1 ramp: 0.075 per time
+        /// unit from t = 30) or `steps:I1@S1,I2@S2,...` (current I1 from network step S1 on).
+        #[arg(long)]
+        current: host_sim::neuron_trace::Protocol,
+        /// Network steps.
+        #[arg(long, default_value_t = 2000)]
+        steps: u32,
+        /// Integration step, in Izhikevich's time units (default: the model's 0.5).
+        #[arg(long)]
+        h: Option<f64>,
+        /// Euler sub-steps per network step.
+        #[arg(long, default_value_t = 1)]
+        substeps: u16,
+        /// The neuron: `class1` (MODEL.md §2: 0.04v² + 5v + 140) or `variant`
+        /// (Izhikevich's 2004 class-1 code: 0.04v² + 4.1v + 108).
+        #[arg(long, value_enum, default_value = "class1")]
+        form: NeuronForm,
+        /// The arithmetic.
+        #[arg(long, value_enum, default_value = "fixed")]
+        arith: Arith,
+        /// The CSV file to write (step,t,i,v,u,spiked).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Time episodes through each link (robot steps per second) and draw the comparison.
     Throughput {
         /// The scenario file.
@@ -130,6 +157,15 @@ enum Command {
         #[arg(long, default_value = "scenarios")]
         dir: PathBuf,
     },
+}
+
+/// The neuron forms of `host-sim neuron`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum NeuronForm {
+    /// MODEL.md §2.
+    Class1,
+    /// Izhikevich's own class-1 code.
+    Variant,
 }
 
 fn parse_link(s: &str) -> Result<LinkSpec, String> {
@@ -267,6 +303,39 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             let files = accuracy::write_accuracy(&out, &all, &sections)?;
             say!("wrote {} files to {}", files.len(), out.display());
+            Ok(())
+        }
+        Command::Neuron {
+            current,
+            steps,
+            h,
+            substeps,
+            form,
+            arith,
+            out,
+        } => {
+            let mut cfg = match form {
+                NeuronForm::Class1 => brain_core::NeuronConfig::CLASS_1,
+                NeuronForm::Variant => brain_core::NeuronConfig::CLASS_1_VARIANT,
+            };
+            if let Some(h) = h {
+                if !(h.is_finite() && h > 0.0) {
+                    return Err(format!("--h must be a positive step, not {h}").into());
+                }
+                cfg.h = h;
+            }
+            cfg.substeps = substeps.max(1);
+            let trace = host_sim::neuron_trace::trace(&cfg, &current, steps, arith);
+            host_sim::neuron_trace::write_trace(&out, &trace)?;
+            let spikes = trace.iter().filter(|s| s.spiked).count();
+            say!(
+                "{steps} network steps (h = {}, {} sub-steps, rheobase {:.2}), {}: {spikes} spikes; wrote {}",
+                cfg.h,
+                cfg.substeps,
+                cfg.rheobase(),
+                arith.name(),
+                out.display()
+            );
             Ok(())
         }
         Command::Throughput {
