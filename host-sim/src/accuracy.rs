@@ -397,12 +397,16 @@ pub fn table(rows: &[ScenarioAccuracy]) -> String {
          |---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
-        let agree = r
+        let mut agree = r
             .outcomes_agree
             .iter()
             .map(|(k, v)| format!("`{k}` {:.0} %", 100.0 * v))
             .collect::<Vec<_>>()
             .join(", ");
+        if agree.is_empty() {
+            // Only fixed point vs f64 runs closed-loop episodes in both.
+            agree.push('–');
+        }
         t.push_str(&format!(
             "| {} | {} | {} | {:.2} % of {} | {:.2} % of {} | {:.4} | {:.2} | {:.2} % | {} |\n",
             r.scenario,
