@@ -21,7 +21,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ELF = os.path.join(HERE, "..", "target", "thumbv7m-none-eabi", "release", "flybrain-firmware")
 TESTDATA = os.path.join(HERE, "..", "..", "hil-protocol", "testdata")
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 ODORS, SONARS, MAX_DETECTIONS = 2, 16, 8
 
 
@@ -123,6 +123,7 @@ def query(kind: int) -> bytes:
 
 RESET = frame(b"\x04")
 ERRORS = ["VersionMismatch", "SchemaMismatch", "NotConfigured", "BadFrame", "Unsupported"]
+STOPS = ["SensorTimeout", "Panic"]
 
 
 def golden(name: str) -> bytes:
@@ -140,7 +141,7 @@ def decode_reply(raw: bytes):
     tag = r.uv()
     if tag == 0:
         return ("HelloAck", dict(protocol=r.uv(), schema=r.uv(), build_id=r.uv(),
-                                 max_frame=r.uv(), max_detections=r.u8()))
+                                 max_frame=r.uv(), max_detections=r.u8(), failsafe_ms=r.uv()))
     if tag == 1:
         cmd = dict(turn=r.iv(), forward_mm=r.iv(), speed_mm_s=r.uv(), behavior=r.uv(),
                    reason=r.uv())
@@ -153,6 +154,8 @@ def decode_reply(raw: bytes):
         return ("Digest", r.uv())
     if tag == 4:
         return ("Error", ERRORS[r.uv()])
+    if tag == 5:
+        return ("Stop", STOPS[r.uv()])
     raise ValueError(f"unknown CoreMsg tag {tag}")
 
 

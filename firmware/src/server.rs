@@ -10,8 +10,8 @@ use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
-    CoreMsg, ErrorCode, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT, PROTOCOL_VERSION, Preset,
-    QueryKind, SCHEMA, check_hello, encode, fnv1a,
+    CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT,
+    PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, check_hello, encode, fnv1a,
 };
 
 /// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
@@ -127,6 +127,7 @@ impl Server {
                     build_id: BUILD_ID,
                     max_frame: MAX_FRAME as u16,
                     max_detections: MAX_DETECTIONS as u8,
+                    failsafe_ms: FAILSAFE_TIMEOUT_MS,
                 },
                 Err(mismatch) => CoreMsg::Error(mismatch.error_code()),
             }),

@@ -94,8 +94,11 @@ pub const MAX_HOST_PAYLOAD: usize = TAG
 /// telemetry).
 pub const MAX_CORE_PAYLOAD: usize = TAG
     + max(
-        max(U16 + U64 + U32 + U16 + U8, MOTOR_COMMAND + MAX_TELEMETRY),
-        max(TAG + MAX_REPORT * TARGET_REPORT, max(U64, TAG)),
+        max(
+            U16 + U64 + U32 + U16 + U8 + U16,
+            MOTOR_COMMAND + MAX_TELEMETRY,
+        ),
+        max(TAG + MAX_REPORT * TARGET_REPORT, max(U64, TAG)), // Report; Digest, Error, Stop
     );
 
 /// The largest postcard encoding of any message, either direction.

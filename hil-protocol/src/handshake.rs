@@ -16,7 +16,10 @@ use core::fmt;
 
 /// Version of the wire protocol; a host and a core with different versions refuse each other
 /// at the handshake. Bump it with every change to [`LAYOUT`].
-pub const PROTOCOL_VERSION: u16 = 1;
+///
+/// Version 2: [`CoreMsg::Stop`](crate::CoreMsg::Stop) (the fail-safe, unsolicited) and
+/// `failsafe_ms` in [`CoreMsg::HelloAck`](crate::CoreMsg::HelloAck).
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// The wire layout of every message, in postcard terms: structs are their fields in order,
 /// enums a varint variant index (listed in order) then the variant's fields, `Vec<T, CAP>` a
@@ -29,9 +32,10 @@ Sensors(SensorFrame), Query(QueryKind), Reset }
 Preset = enum { Olfactory, Visual, Ellipsoid, Rescue, BsnTest }
 QueryKind = enum { Targets, Digest }
 CoreMsg = enum { HelloAck { protocol: u16, schema: u64, build_id: u32, max_frame: u16, \
-max_detections: u8 }, Command(MotorCommand, Telemetry), Report(Vec<TargetReport, MAX_REPORT>), \
-Digest(u64), Error(ErrorCode) }
+max_detections: u8, failsafe_ms: u16 }, Command(MotorCommand, Telemetry), \
+Report(Vec<TargetReport, MAX_REPORT>), Digest(u64), Error(ErrorCode), Stop(StopReason) }
 ErrorCode = enum { VersionMismatch, SchemaMismatch, NotConfigured, BadFrame, Unsupported }
+StopReason = enum { SensorTimeout, Panic }
 SensorFrame = { seq: u32, odometry: Odometry, odor: [Level; ODORS], punishment: Level, \
 reward: Level, battery: Level, detections: Vec<Detection, MAX_DETECTIONS>, \
 sonar_mm: [u16; SONARS], contact: u8 }

@@ -22,15 +22,26 @@
 //!    fails; the host checks the ack with [`check_hello_ack`].
 //! 3. [`HostMsg::Configure`] builds the brain; every [`HostMsg::Sensors`] is answered with one
 //!    [`CoreMsg::Command`].
+//!
+//! # Request/response, with one exception
+//! Every core message answers one host message, in order, except [`CoreMsg::Stop`]: the
+//! core sends it by itself when it commands zero velocity — after the fail-safe timeout
+//! (`failsafe_ms` in the `HelloAck`, see [`FAILSAFE_TIMEOUT_MS`]) without sensors, or when it
+//! panics ([`STOP_PANIC_FRAME`]). **A host must accept a `Stop` at any time**: while waiting
+//! for an answer it records the stop and goes on waiting: a `Stop(SensorTimeout)` never
+//! replaces an answer (a request that crossed it is still answered); after a `Stop(Panic)`
+//! nothing more comes, and the host's own answer timeout ends the wait.
 #![no_std]
 #![forbid(unsafe_code)]
 
 mod decoder;
+mod failsafe;
 mod frame;
 mod handshake;
 mod msg;
 
 pub use decoder::{Decoder, DecoderStats, FrameDecoder, FrameError};
+pub use failsafe::{FAILSAFE_TIMEOUT_MS, STOP_PANIC_FRAME};
 pub use frame::{
     CRC, CRC_LEN, DELIMITER, EncodeError, MAX_CORE_PAYLOAD, MAX_DECODED, MAX_FRAME,
     MAX_HOST_PAYLOAD, MAX_PAYLOAD, MAX_SENSOR_FRAME, MAX_TELEMETRY, cobs_max_len, encode,
@@ -38,7 +49,7 @@ pub use frame::{
 pub use handshake::{
     LAYOUT, Mismatch, PROTOCOL_VERSION, SCHEMA, Version, check_hello, check_hello_ack, fnv1a,
 };
-pub use msg::{CoreMsg, ErrorCode, HostMsg, MAX_REPORT, Preset, QueryKind};
+pub use msg::{CoreMsg, ErrorCode, HostMsg, MAX_REPORT, Preset, QueryKind, StopReason};
 
 /// The brain-core version this protocol crate was built against (informational; the
 /// handshake compares [`PROTOCOL_VERSION`] and [`SCHEMA`]).

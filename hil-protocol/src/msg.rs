@@ -76,6 +76,18 @@ pub enum ErrorCode {
     Unsupported,
 }
 
+/// Why the core commanded zero velocity: the payload of [`CoreMsg::Stop`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum StopReason {
+    /// No valid [`HostMsg::Sensors`] arrived within the fail-safe timeout (the `failsafe_ms`
+    /// of [`CoreMsg::HelloAck`], [`FAILSAFE_TIMEOUT_MS`](crate::FAILSAFE_TIMEOUT_MS) on this
+    /// project's firmware) after the last one was answered. The brain keeps its state: the
+    /// next `Sensors` continues the episode.
+    SensorTimeout,
+    /// The core panicked; it sends nothing more (on QEMU it exits).
+    Panic,
+}
+
 /// Host → core.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum HostMsg {
@@ -122,6 +134,11 @@ pub enum CoreMsg {
         max_frame: u16,
         /// The most detections a [`SensorFrame`] may carry.
         max_detections: u8,
+        /// The core's fail-safe timeout in milliseconds: once configured and stepped, the
+        /// core sends [`CoreMsg::Stop`]`(`[`StopReason::SensorTimeout`]`)` when no valid
+        /// [`HostMsg::Sensors`] follows its last `Command` within this time. A host must send
+        /// sensors more often than that.
+        failsafe_ms: u16,
     },
     /// The brain's answer to one [`HostMsg::Sensors`].
     Command(MotorCommand, Telemetry),
@@ -131,4 +148,10 @@ pub enum CoreMsg {
     Digest(u64),
     /// The core refused the last message.
     Error(ErrorCode),
+    /// The core has commanded zero velocity, for the reason given. **The one unsolicited
+    /// message**: the core sends it on its own, not as an answer, so a host must accept it at
+    /// any time — while it waits for an answer it records the stop and goes on waiting (the
+    /// answer still comes). Sent once per event: one `SensorTimeout` per silence of the host
+    /// (the next valid `Sensors` re-arms it), one `Panic` before the core halts.
+    Stop(StopReason),
 }

@@ -13,12 +13,13 @@ fn matching_versions_pass() {
 
 #[test]
 fn a_protocol_mismatch_names_both_sides() {
-    // The core (this build) receives a Hello from a host that speaks protocol 2.
-    let err = check_hello(2, 0x1234).unwrap_err();
+    // The core (this build) receives a Hello from a host that speaks the next protocol.
+    let next = PROTOCOL_VERSION + 1;
+    let err = check_hello(next, 0x1234).unwrap_err();
     assert_eq!(
         err.to_string(),
         format!(
-            "host speaks protocol 2 (schema 0x0000000000001234), core speaks protocol \
+            "host speaks protocol {next} (schema 0x0000000000001234), core speaks protocol \
              {PROTOCOL_VERSION} (schema {SCHEMA:#018x})"
         )
     );

@@ -11,7 +11,7 @@ use brain_core::{
     TargetReport, Telemetry, VisualFeatures,
 };
 use heapless::Vec;
-use hil_protocol::{CoreMsg, ErrorCode, HostMsg, LAYOUT, Preset, QueryKind};
+use hil_protocol::{CoreMsg, ErrorCode, HostMsg, LAYOUT, Preset, QueryKind, StopReason};
 
 /// Binds every field with its type: a new, removed, renamed or retyped field breaks this.
 #[allow(unused_variables, clippy::too_many_arguments)]
@@ -208,6 +208,13 @@ fn enum_variant_indices_are_as_in_the_layout() {
         };
         assert_eq!(index(&e), i, "{e:?}");
     }
+    for r in [StopReason::SensorTimeout, StopReason::Panic] {
+        let i = match r {
+            StopReason::SensorTimeout => 0,
+            StopReason::Panic => 1,
+        };
+        assert_eq!(index(&r), i, "{r:?}");
+    }
 }
 
 #[test]
@@ -242,11 +249,13 @@ fn message_variant_indices_are_as_in_the_layout() {
             build_id: 0,
             max_frame: 0,
             max_detections: 0,
+            failsafe_ms: 0,
         },
         CoreMsg::Command(MotorCommand::default(), Telemetry::default()),
         CoreMsg::Report(Vec::new()),
         CoreMsg::Digest(0),
         CoreMsg::Error(ErrorCode::BadFrame),
+        CoreMsg::Stop(StopReason::Panic),
     ];
     for m in &core {
         let i = match m {
@@ -255,6 +264,7 @@ fn message_variant_indices_are_as_in_the_layout() {
             CoreMsg::Report(_) => 2,
             CoreMsg::Digest(_) => 3,
             CoreMsg::Error(_) => 4,
+            CoreMsg::Stop(_) => 5,
         };
         assert_eq!(index(m), i, "{m:?}");
     }
@@ -275,6 +285,7 @@ fn the_layout_lists_variants_in_wire_order() {
             "ErrorCode",
             "VersionMismatch, SchemaMismatch, NotConfigured, BadFrame, Unsupported",
         ),
+        ("StopReason", "SensorTimeout, Panic"),
     ] {
         let line = format!("{ty} = enum {{ {variants} }}");
         assert!(LAYOUT.contains(&line), "LAYOUT lacks `{line}`");

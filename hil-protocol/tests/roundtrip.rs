@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use hil_protocol::{CRC, CoreMsg, DELIMITER, FrameDecoder, HostMsg, MAX_FRAME};
+use hil_protocol::{CRC, CoreMsg, DELIMITER, FrameDecoder, HostMsg, MAX_FRAME, StopReason};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -91,7 +91,7 @@ fn every_host_variant_round_trips() {
 #[test]
 fn every_core_variant_round_trips() {
     let samples = core_samples();
-    assert_eq!(samples.len(), 5, "one sample per CoreMsg variant");
+    assert_eq!(samples.len(), 6, "one sample per CoreMsg variant");
     for (name, msg) in &samples {
         round_trip::<CoreMsg>(name, msg);
     }
@@ -104,6 +104,13 @@ fn largest_messages_round_trip() {
         "largest command",
         &CoreMsg::Command(largest_motor_command(), largest_telemetry()),
     );
+}
+
+#[test]
+fn every_stop_reason_round_trips() {
+    for r in [StopReason::SensorTimeout, StopReason::Panic] {
+        round_trip(&format!("stop {r:?}"), &CoreMsg::Stop(r));
+    }
 }
 
 #[test]

@@ -10,7 +10,8 @@ use brain_core::{
     TargetReport, Telemetry, VisualFeatures,
 };
 use hil_protocol::{
-    CoreMsg, ErrorCode, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT, Preset, QueryKind, encode,
+    CoreMsg, ErrorCode, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT, Preset, QueryKind,
+    StopReason, encode,
 };
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -156,6 +157,7 @@ pub fn core_samples() -> Vec<(&'static str, CoreMsg)> {
                 build_id: 0xB01D_0001,
                 max_frame: MAX_FRAME as u16,
                 max_detections: MAX_DETECTIONS as u8,
+                failsafe_ms: hil_protocol::FAILSAFE_TIMEOUT_MS,
             },
         ),
         (
@@ -165,6 +167,7 @@ pub fn core_samples() -> Vec<(&'static str, CoreMsg)> {
         ("core_report", CoreMsg::Report(target_reports())),
         ("core_digest", CoreMsg::Digest(0xFEED_FACE_CAFE_BEEF)),
         ("core_error", CoreMsg::Error(ErrorCode::NotConfigured)),
+        ("core_stop", CoreMsg::Stop(StopReason::SensorTimeout)),
     ]
 }
 
