@@ -69,10 +69,12 @@ fn main() -> ! {
     // brain included, lives in .bss instead of on the stack.
     static mut SERVER: server::Server = server::Server::new();
     board::init();
+    let mut clock = board::Clock::start();
     loop {
         if let Some(byte) = board::read_byte() {
             SERVER.on_byte(byte, board::write_all);
         }
+        SERVER.poll(clock.now_ms(), board::write_all);
     }
 }
 

@@ -4,14 +4,20 @@
 //! `Error(VersionMismatch | SchemaMismatch)`); `Configure` and `Reset` are not answered;
 //! `Sensors` → `Command`; `Query(Targets)` → `Report`; `Query(Digest)` → `Digest`; a frame
 //! that fails its COBS, CRC or payload decoding → `Error(BadFrame)`; `Sensors` or a query
-//! before `Configure` → `Error(NotConfigured)`. The core never speaks unasked.
+//! before `Configure` → `Error(NotConfigured)`.
+//!
+//! The one message sent unasked is the fail-safe's [`CoreMsg::Stop`]: once configured and
+//! stepped, when no valid `Sensors` follows the last `Command` within
+//! [`FAILSAFE_TIMEOUT_MS`], [`Server::poll`] sends `Stop(SensorTimeout)` once. The brain
+//! keeps its state; the next `Sensors` continues the episode and re-arms the timeout.
 
 use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
     CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT,
-    PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, check_hello, encode, fnv1a,
+    PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason, check_hello, encode, fnv1a,
+    stop_frame,
 };
 
 /// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
@@ -82,11 +88,26 @@ impl AnyBrain {
     }
 }
 
-/// The server state: the frame decoder, the reply buffer and the brain (if configured).
+/// The fail-safe's watch over the host's sensor frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Watch {
+    /// Disarmed: no brain, or no `Sensors` since `Configure`.
+    Off,
+    /// A `Sensors` was just answered; [`Server::poll`] starts the clock.
+    Fed,
+    /// Waiting for the next `Sensors` since this time (ms).
+    Since(u32),
+    /// The stop was sent; waiting for the next `Sensors`.
+    Stopped,
+}
+
+/// The server state: the frame decoder, the reply buffer, the brain (if configured) and the
+/// fail-safe's watch.
 pub struct Server {
     decoder: FrameDecoder,
     tx: [u8; MAX_FRAME],
     brain: AnyBrain,
+    watch: Watch,
 }
 
 impl Server {
@@ -96,6 +117,25 @@ impl Server {
             decoder: FrameDecoder::new(),
             tx: [0; MAX_FRAME],
             brain: AnyBrain::Empty,
+            watch: Watch::Off,
+        }
+    }
+
+    /// The fail-safe, called after every byte and whenever idle with the time
+    /// (`board::Clock::now_ms`): starts the clock after a `Command` has gone out, and sends
+    /// `Stop(SensorTimeout)` once when more than [`FAILSAFE_TIMEOUT_MS`] have passed since.
+    pub fn poll(&mut self, now_ms: u32, send: impl FnOnce(&[u8])) {
+        match self.watch {
+            Watch::Fed => self.watch = Watch::Since(now_ms),
+            // `>`: with a 1 ms tick, at least the whole timeout has passed.
+            Watch::Since(t) if now_ms.wrapping_sub(t) > u32::from(FAILSAFE_TIMEOUT_MS) => {
+                self.watch = Watch::Stopped;
+                // Zero velocity is commanded now; the message tells the host (and, on a real
+                // coprocessor, the board would drop the motor enable here). Precomputed, to
+                // keep a single instance of the encoder in flash.
+                send(stop_frame(StopReason::SensorTimeout));
+            }
+            Watch::Off | Watch::Since(_) | Watch::Stopped => {}
         }
     }
 
@@ -138,16 +178,22 @@ impl Server {
             } => {
                 // The 4-drive brain is not built in: refuse, and hold no brain.
                 self.brain = AnyBrain::Empty;
+                self.watch = Watch::Off;
                 Some(CoreMsg::Error(ErrorCode::Unsupported))
             }
             HostMsg::Configure { preset, seed } => {
                 // Drop the old brain first: never two brains in RAM at once.
                 self.brain = AnyBrain::Empty;
                 self.brain = AnyBrain::new(preset, seed);
+                // Armed by the first Sensors of the new brain.
+                self.watch = Watch::Off;
                 None
             }
             HostMsg::Sensors(frame) => Some(match self.brain.step(&frame) {
-                Some(out) => CoreMsg::Command(out.command, out.telemetry),
+                Some(out) => {
+                    self.watch = Watch::Fed;
+                    CoreMsg::Command(out.command, out.telemetry)
+                }
                 None => CoreMsg::Error(ErrorCode::NotConfigured),
             }),
             HostMsg::Query(QueryKind::Targets) => Some(match self.brain.report() {
@@ -167,6 +213,7 @@ impl Server {
             }),
             HostMsg::Reset => {
                 self.brain = AnyBrain::Empty;
+                self.watch = Watch::Off;
                 None
             }
         }

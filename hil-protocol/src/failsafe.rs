@@ -1,5 +1,4 @@
-//! The fail-safe: when the core stops the robot by itself, and the frame it sends when it
-//! cannot run the encoder.
+//! The fail-safe: when the core stops the robot by itself, and the frames it sends then.
 //!
 //! # The rule
 //! Once configured ([`HostMsg::Configure`](crate::HostMsg::Configure)) and after the first
@@ -19,6 +18,8 @@
 //! model may act on it). On a real coprocessor the board layer would also drop the
 //! motor-enable line at the same moment, so the robot stops even if the host is dead.
 
+use crate::msg::StopReason;
+
 /// The firmware's fail-safe timeout: 500 ms.
 ///
 /// - **Long enough** never to fire in a healthy session: under QEMU a robot step takes about
@@ -33,8 +34,17 @@ pub const FAILSAFE_TIMEOUT_MS: u16 = 500;
 // A P3-AT at 0.7 m/s (700 mm/s) covers at most 35 cm before the stop.
 const _: () = assert!(700 * FAILSAFE_TIMEOUT_MS as u32 / 1000 <= 350);
 
-/// The frame of [`CoreMsg::Stop`](crate::CoreMsg::Stop)`(`[`StopReason::Panic`](crate::StopReason)`)`,
-/// delimiter included, precomputed: a panic handler writes it to the line as it is, without
-/// the encoder (whose state it cannot trust) and without `core::fmt`. `tests/failsafe.rs`
-/// checks it against [`encode`](crate::encode).
-pub const STOP_PANIC_FRAME: [u8; 8] = [0x07, 0x05, 0x01, 0x7a, 0x0d, 0x22, 0x5e, 0x00];
+/// The bytes of a [`stop_frame`], delimiter included.
+pub const STOP_FRAME_LEN: usize = 8;
+
+/// The frame of [`CoreMsg::Stop`](crate::CoreMsg::Stop)`(reason)`, delimiter included,
+/// precomputed: a core writes it to the line as it is. A panic handler cannot trust the
+/// encoder's state (and must not pull in `core::fmt`); the fail-safe saves a second
+/// instance of the encoder (about 650 bytes of flash on the Cortex-M3). `tests/failsafe.rs`
+/// checks both frames against [`encode`](crate::encode).
+pub const fn stop_frame(reason: StopReason) -> &'static [u8; STOP_FRAME_LEN] {
+    match reason {
+        StopReason::SensorTimeout => &[0x02, 0x05, 0x05, 0x79, 0x8e, 0x49, 0xac, 0x00],
+        StopReason::Panic => &[0x07, 0x05, 0x01, 0x7a, 0x0d, 0x22, 0x5e, 0x00],
+    }
+}

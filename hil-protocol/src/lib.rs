@@ -27,7 +27,7 @@
 //! Every core message answers one host message, in order, except [`CoreMsg::Stop`]: the
 //! core sends it by itself when it commands zero velocity — after the fail-safe timeout
 //! (`failsafe_ms` in the `HelloAck`, see [`FAILSAFE_TIMEOUT_MS`]) without sensors, or when it
-//! panics ([`STOP_PANIC_FRAME`]). **A host must accept a `Stop` at any time**: while waiting
+//! panics (precomputed: [`stop_frame`]). **A host must accept a `Stop` at any time**: while waiting
 //! for an answer it records the stop and goes on waiting: a `Stop(SensorTimeout)` never
 //! replaces an answer (a request that crossed it is still answered); after a `Stop(Panic)`
 //! nothing more comes, and the host's own answer timeout ends the wait.
@@ -41,7 +41,7 @@ mod handshake;
 mod msg;
 
 pub use decoder::{Decoder, DecoderStats, FrameDecoder, FrameError};
-pub use failsafe::{FAILSAFE_TIMEOUT_MS, STOP_PANIC_FRAME};
+pub use failsafe::{FAILSAFE_TIMEOUT_MS, STOP_FRAME_LEN, stop_frame};
 pub use frame::{
     CRC, CRC_LEN, DELIMITER, EncodeError, MAX_CORE_PAYLOAD, MAX_DECODED, MAX_FRAME,
     MAX_HOST_PAYLOAD, MAX_PAYLOAD, MAX_SENSOR_FRAME, MAX_TELEMETRY, cobs_max_len, encode,

@@ -1,19 +1,22 @@
-//! The fail-safe's wire side: the precomputed panic frame is the encoder's, and a `Stop`
+//! The fail-safe's wire side: the precomputed stop frames are the encoder's, and a `Stop`
 //! arriving between a request and its answer leaves the answer intact.
 
 mod common;
 
 use common::*;
-use hil_protocol::{CoreMsg, FrameDecoder, STOP_PANIC_FRAME, StopReason, encode};
+use hil_protocol::{CoreMsg, FrameDecoder, STOP_FRAME_LEN, StopReason, encode, stop_frame};
 
 #[test]
-fn the_panic_frame_is_the_encoded_stop_panic() {
-    let mut buf = [0u8; 16];
-    let frame = encode(&CoreMsg::Stop(StopReason::Panic), &mut buf).unwrap();
-    assert_eq!(STOP_PANIC_FRAME.as_slice(), frame);
-    let mut dec = FrameDecoder::new();
-    let out: Vec<Result<CoreMsg, _>> = push_all(&mut dec, &STOP_PANIC_FRAME);
-    assert_eq!(out, vec![Ok(CoreMsg::Stop(StopReason::Panic))]);
+fn the_precomputed_stop_frames_are_the_encoded_stops() {
+    for reason in [StopReason::SensorTimeout, StopReason::Panic] {
+        let mut buf = [0u8; 16];
+        let frame = encode(&CoreMsg::Stop(reason), &mut buf).unwrap();
+        assert_eq!(stop_frame(reason).as_slice(), frame, "{reason:?}");
+        assert_eq!(frame.len(), STOP_FRAME_LEN);
+        let mut dec = FrameDecoder::new();
+        let out: Vec<Result<CoreMsg, _>> = push_all(&mut dec, stop_frame(reason));
+        assert_eq!(out, vec![Ok(CoreMsg::Stop(reason))]);
+    }
 }
 
 #[test]

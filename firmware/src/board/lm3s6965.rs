@@ -1,9 +1,32 @@
-//! TI LM3S6965 (QEMU `lm3s6965evb`): UART0, a PL011 at `0x4000_C000`, polled, 115 200 8N1.
+//! TI LM3S6965 (QEMU `lm3s6965evb`): UART0, a PL011 at `0x4000_C000`, polled, 115 200 8N1;
+//! and a millisecond time base from SysTick.
 //!
-//! The init follows the data sheet as on silicon (clock gating, pin mux, baud-rate divisors,
-//! enables) although QEMU checks none of it and ignores the baud rate.
+//! The UART init follows the data sheet as on silicon (clock gating, pin mux, baud-rate
+//! divisors, enables) although QEMU checks none of it and ignores the baud rate.
+//!
+//! # The time base
+//! SysTick on the core clock, free-running over its full 24 bits (1.34 s per wrap), read by
+//! [`Clock::now_ms`]: the elapsed ticks since the last read, modulo 2^24, add up to
+//! milliseconds. No interrupt: under QEMU a periodic SysTick interrupt loses ticks when the
+//! busy-polling CPU keeps QEMU from delivering them in time (a 1 ms tick counted 500 "ms" in
+//! about 720 ms of wall time), whereas the counter value is computed from QEMU's clock at
+//! every read. The price: the clock must be read at least once per wrap (1.34 s); the main
+//! loop reads it after every byte and whenever idle, and a robot step takes milliseconds.
+//! The alternatives do not work under QEMU: DWT's cycle counter reads 0, and QEMU's
+//! Stellaris model does not connect SysTick's external reference clock.
+//!
+//! QEMU derives the core clock as on silicon from RCC (a 200 MHz PLL output divided by
+//! SYSDIV + 1) but ignores USESYSDIV, so with the reset RCC (SYSDIV = 15) the core runs at
+//! 12.5 MHz ([`SYSTICK_HZ`]); QEMU's clock follows the host's, so a millisecond here is a
+//! millisecond of wall time (measured by the fail-safe test in `tests/tests/firmware.rs`).
+//! On silicon the reset clock is the 12 MHz ±30 % internal oscillator, which is no time
+//! base: a board for silicon switches to the crystal (and the PLL) first and sets
+//! [`SYSTICK_HZ`] from that.
 
 use core::ptr::{read_volatile, write_volatile};
+
+use cortex_m::peripheral::SYST;
+use cortex_m::peripheral::syst::SystClkSource;
 
 // Links the device crate: its interrupt vector and `memory.x`.
 use ::lm3s6965 as _;
@@ -19,6 +42,16 @@ pub const CLOCK_HZ_PLL: u32 = 50_000_000;
 
 /// Line speed.
 pub const BAUD: u32 = 115_200;
+
+/// SysTick's clock, the core clock as QEMU's `lm3s6965evb` runs it out of reset:
+/// 200 MHz / (SYSDIV 15 + 1). (The UART divisors use [`CLOCK_HZ`], the silicon's value;
+/// QEMU ignores the baud rate.)
+pub const SYSTICK_HZ: u32 = 12_500_000;
+
+/// SysTick ticks per millisecond.
+const TICKS_PER_MS: u32 = SYSTICK_HZ / 1000;
+/// SysTick's counter: 24 bits, counting down from the reload value to 0.
+const SYSTICK_MASK: u32 = (1 << 24) - 1;
 
 const UART0: usize = 0x4000_C000;
 const DR: usize = UART0;
@@ -73,9 +106,54 @@ fn write(addr: usize, value: u32) {
     unsafe { write_volatile(addr as *mut u32, value) }
 }
 
-/// Brings up UART0 at [`BAUD`] 8N1 for [`CLOCK_HZ`]. Call once, before any other function
-/// here.
+/// Brings up UART0 at [`BAUD`] 8N1 for [`CLOCK_HZ`] and starts SysTick for [`Clock`]. Call
+/// once, before any other function here.
 pub fn init() {
+    init_uart();
+    // `take` is `None` only when called twice; then SysTick already runs.
+    if let Some(mut p) = cortex_m::Peripherals::take() {
+        p.SYST.set_clock_source(SystClkSource::Core);
+        p.SYST.set_reload(SYSTICK_MASK);
+        p.SYST.clear_current();
+        p.SYST.enable_counter();
+    }
+}
+
+/// Milliseconds from SysTick's counter (see the module docs). Read it at least once per
+/// 1.34 s.
+pub struct Clock {
+    /// The counter at the last read.
+    last: u32,
+    /// Ticks not yet a whole millisecond.
+    sub: u32,
+    /// Milliseconds since [`Clock::start`] (wrapping).
+    ms: u32,
+}
+
+impl Clock {
+    /// Starts counting from now (after [`init`]).
+    pub fn start() -> Self {
+        Clock {
+            last: SYST::get_current(),
+            sub: 0,
+            ms: 0,
+        }
+    }
+
+    /// Milliseconds since [`Clock::start`] (wraps after 49.7 days: compare with
+    /// `wrapping_sub`).
+    pub fn now_ms(&mut self) -> u32 {
+        let now = SYST::get_current();
+        // A down-counter: the ticks since the last read, modulo the 2^24 wrap.
+        self.sub += self.last.wrapping_sub(now) & SYSTICK_MASK;
+        self.last = now;
+        self.ms = self.ms.wrapping_add(self.sub / TICKS_PER_MS);
+        self.sub %= TICKS_PER_MS;
+        self.ms
+    }
+}
+
+fn init_uart() {
     // Clocks for UART0 and GPIO port A, then a few cycles before touching them.
     write(RCGC1, read(RCGC1) | 1);
     write(RCGC2, read(RCGC2) | 1);

@@ -1,7 +1,12 @@
-//! Board support: the serial line to the host.
+//! Board support: the serial line to the host and a millisecond clock.
 //!
-//! Each board module gives `init()`, a non-blocking `read_byte() -> Option<u8>` and a
-//! blocking `write_all(&[u8])`.
+//! Each board module gives `init()`, a non-blocking `read_byte() -> Option<u8>`, a blocking
+//! `write_all(&[u8])`, a `Clock` whose `now_ms(&mut self) -> u32` counts milliseconds
+//! (wrapping).
+//!
+//! The motors are the host's here (the simulator drives the robot): the fail-safe stop is
+//! the `Stop` message. A board on a real coprocessor that switches the motor driver would
+//! also drop its motor-enable line when the server stops (and in the panic handler).
 
 // The only place in the crate where `unsafe` is allowed: the board layer does volatile
 // reads and writes of memory-mapped peripheral registers through raw pointers, which safe
@@ -10,7 +15,7 @@
 #[allow(unsafe_code)]
 mod lm3s6965;
 #[cfg(feature = "lm3s6965")]
-pub use self::lm3s6965::{init, read_byte, write_all};
+pub use self::lm3s6965::{Clock, init, read_byte, write_all};
 
 #[cfg(not(feature = "lm3s6965"))]
 compile_error!("no board selected: enable the `lm3s6965` feature (on by default)");
