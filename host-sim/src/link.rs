@@ -7,6 +7,9 @@
 //! -serial chardev:u0 -kernel ELF`: a unix socket per link, so that parallel runs never clash on
 //! a port. The host speaks first (a lone delimiter, then `Hello`), checks the `HelloAck`'s
 //! protocol and schema, and configures the brain with a preset and a seed.
+//!
+//! The core's one unsolicited message, `CoreMsg::Stop`, is accepted at any time: while
+//! waiting for an answer the link counts it ([`QemuLink::stops`]) and goes on waiting.
 
 use std::io::{Read, Write};
 use std::os::unix::net::UnixStream;
@@ -17,7 +20,7 @@ use std::time::{Duration, Instant};
 use brain_core::{MotorCommand, SensorFrame, TargetReport, Telemetry};
 use hil_protocol::{
     CoreMsg, DELIMITER, FrameDecoder, HostMsg, MAX_FRAME, PROTOCOL_VERSION, Preset, QueryKind,
-    SCHEMA, check_hello_ack, encode,
+    SCHEMA, StopReason, check_hello_ack, encode,
 };
 
 /// What can go wrong on a link, named.
@@ -68,6 +71,9 @@ pub fn default_image() -> PathBuf {
 /// How long one answer may take (QEMU emulates the Cortex-M3 in software).
 const ANSWER_TIMEOUT: Duration = Duration::from_secs(20);
 
+/// The longest single blocking read of the UART.
+const READ_SLICE: Duration = Duration::from_millis(200);
+
 /// The firmware under QEMU, with the brain configured.
 pub struct QemuLink {
     child: Child,
@@ -75,6 +81,13 @@ pub struct QemuLink {
     decoder: FrameDecoder,
     socket: PathBuf,
     buf: [u8; MAX_FRAME],
+    /// Bytes read from the UART; those from `rx_at` on are not decoded yet.
+    rx: Vec<u8>,
+    rx_at: usize,
+    /// Every `Stop` the core sent, in order.
+    stops: Vec<StopReason>,
+    /// The core's fail-safe timeout, from its `HelloAck`.
+    failsafe: Duration,
 }
 
 impl QemuLink {
@@ -131,13 +144,16 @@ impl QemuLink {
                 Err(_) => std::thread::sleep(Duration::from_millis(20)),
             }
         };
-        stream.set_read_timeout(Some(Duration::from_millis(200)))?;
         let mut link = QemuLink {
             child,
             stream,
             decoder: FrameDecoder::new(),
             socket,
             buf: [0; MAX_FRAME],
+            rx: Vec::new(),
+            rx_at: 0,
+            stops: Vec::new(),
+            failsafe: Duration::ZERO,
         };
         link.stream.write_all(&[DELIMITER])?;
         match link.request(&HostMsg::Hello {
@@ -145,9 +161,15 @@ impl QemuLink {
             schema: SCHEMA,
         })? {
             CoreMsg::HelloAck {
-                protocol, schema, ..
-            } => check_hello_ack(protocol, schema)
-                .map_err(|m| LinkError::Handshake(m.to_string()))?,
+                protocol,
+                schema,
+                failsafe_ms,
+                ..
+            } => {
+                check_hello_ack(protocol, schema)
+                    .map_err(|m| LinkError::Handshake(m.to_string()))?;
+                link.failsafe = Duration::from_millis(failsafe_ms.into());
+            }
             other => return Err(LinkError::Handshake(format!("{other:?}"))),
         }
         link.send(&HostMsg::Configure { preset, seed })?;
@@ -160,30 +182,73 @@ impl QemuLink {
         Ok(())
     }
 
+    /// The next answer: any message but a `Stop`, which is counted and waited past.
     fn receive(&mut self) -> Result<CoreMsg, LinkError> {
-        let start = Instant::now();
-        let mut byte = [0u8; 256];
+        let deadline = Instant::now() + ANSWER_TIMEOUT;
         loop {
-            match self.stream.read(&mut byte) {
+            match self.next_message(deadline)? {
+                Some(CoreMsg::Stop(_)) => {} // counted by `next_message`; the answer follows
+                Some(msg) => return Ok(msg),
+                None => return Err(LinkError::Timeout(ANSWER_TIMEOUT)),
+            }
+        }
+    }
+
+    /// Listens without sending: the next message the core sends within `timeout`, `Stop`
+    /// included (and counted), or `None`.
+    pub fn wait_for(&mut self, timeout: Duration) -> Result<Option<CoreMsg>, LinkError> {
+        self.next_message(Instant::now() + timeout)
+    }
+
+    /// Every `CoreMsg::Stop` the core has sent so far, in order.
+    pub fn stops(&self) -> &[StopReason] {
+        &self.stops
+    }
+
+    /// The core's fail-safe timeout, as its `HelloAck` gave it.
+    pub fn failsafe_timeout(&self) -> Duration {
+        self.failsafe
+    }
+
+    /// The next message before `deadline`, or `None`. Counts stops. Bytes read past the end
+    /// of a frame wait in `rx` for the next call.
+    fn next_message(&mut self, deadline: Instant) -> Result<Option<CoreMsg>, LinkError> {
+        loop {
+            while let Some(&b) = self.rx.get(self.rx_at) {
+                self.rx_at += 1;
+                if let Some(r) = self.decoder.push::<CoreMsg>(b) {
+                    let msg = r.map_err(|e| LinkError::Unexpected(format!("{e:?}")))?;
+                    if let CoreMsg::Stop(reason) = msg {
+                        self.stops.push(reason);
+                    }
+                    return Ok(Some(msg));
+                }
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Ok(None);
+            }
+            self.stream.set_read_timeout(Some(left.min(READ_SLICE)))?;
+            self.rx.resize(256, 0);
+            self.rx_at = 0;
+            match self.stream.read(&mut self.rx) {
                 Ok(0) => {
+                    self.rx.clear();
                     return Err(LinkError::Unexpected("the firmware closed the UART".into()));
                 }
-                Ok(n) => {
-                    for &b in &byte[..n] {
-                        if let Some(r) = self.decoder.push::<CoreMsg>(b) {
-                            return r.map_err(|e| LinkError::Unexpected(format!("{e:?}")));
-                        }
-                    }
-                }
+                Ok(n) => self.rx.truncate(n),
                 Err(e)
                     if matches!(
                         e.kind(),
                         std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                    ) => {}
-                Err(e) => return Err(e.into()),
-            }
-            if start.elapsed() > ANSWER_TIMEOUT {
-                return Err(LinkError::Timeout(ANSWER_TIMEOUT));
+                    ) =>
+                {
+                    self.rx.clear();
+                }
+                Err(e) => {
+                    self.rx.clear();
+                    return Err(e.into());
+                }
             }
         }
     }

@@ -144,7 +144,8 @@ pub fn preset(s: &Scenario) -> Preset {
 
 /// Runs one episode with the brain on the firmware under QEMU: the firmware's commands drive
 /// the robot, and an in-process twin (fixed point, same seed) checks every robot step's state
-/// digest — the metric `firmware_digest_mismatches` and the outcome `firmware_bit_identical`.
+/// digest — the metric `firmware_digest_mismatches` and the outcome `firmware_bit_identical`;
+/// the metric `firmware_stops` counts the firmware's fail-safe stops (0 in a healthy run).
 pub fn run_on_firmware(s: &Scenario, seed: u64, image: &Path) -> Result<Episode, LinkError> {
     let opts = RunOptions {
         seed,
@@ -416,6 +417,8 @@ fn run_with<S: Scalar, const N: usize>(
             mismatches == 0 && remote.as_slice() == brain.report(),
         );
         metrics.insert("firmware_digest_mismatches".into(), mismatches as f64);
+        // Fail-safe stops the firmware sent during the episode (0 when the host kept pace).
+        metrics.insert("firmware_stops".into(), l.stops().len() as f64);
     }
     let summary = Summary {
         scenario: s.experiment.name().into(),

@@ -5,8 +5,13 @@
 //! builds the image first and sets `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing
 //! prerequisite into a failure; a plain `cargo test` without them says so and passes.
 
+use std::time::{Duration, Instant};
+
+use brain_core::io::SONARS;
+use brain_core::{Brain, BrainConfig, Fixed, Level, SensorFrame};
 use flybrain_tests::scenario;
-use host_sim::link::default_image;
+use hil_protocol::{CoreMsg, FAILSAFE_TIMEOUT_MS, Preset, StopReason};
+use host_sim::link::{QemuLink, default_image};
 use host_sim::sim::{Arith, RunOptions, run, run_on_firmware};
 
 fn prerequisites() -> bool {
@@ -58,6 +63,11 @@ fn check(name: &str, seed: u64) {
     let mut summary = ep.summary.clone();
     summary.outcomes.remove("firmware_bit_identical");
     summary.metrics.remove("firmware_digest_mismatches");
+    assert_eq!(
+        summary.metrics.remove("firmware_stops"),
+        Some(0.0),
+        "{name}: no fail-safe stop while the host keeps pace"
+    );
     assert_eq!(summary, local.summary, "{name}");
 }
 
@@ -70,4 +80,97 @@ fn mb_fb_color_rescue_and_bsn_episodes_are_bit_identical_on_the_firmware() {
     check("fb-color", 1);
     check("rescue", 1);
     check("bsn", 2);
+}
+
+/// A plain sensor frame: nothing in view, a full battery, the sonar clear.
+fn frame(seq: u32) -> SensorFrame {
+    SensorFrame {
+        seq,
+        battery: Level(10_000),
+        sonar_mm: [5_000; SONARS],
+        odor: [Level((seq * 400 % 10_000) as u16), Level(0)],
+        ..SensorFrame::default()
+    }
+}
+
+/// The firmware answers `frame(seq)` exactly as the in-process twin does.
+fn step_both(link: &mut QemuLink, twin: &mut Brain<Fixed, 2>, seq: u32) {
+    let (command, telemetry) = link.step(&frame(seq)).expect("a Command");
+    let local = twin.step(&frame(seq));
+    assert_eq!(
+        telemetry.digest, local.telemetry.digest,
+        "digest at seq {seq}"
+    );
+    assert_eq!(command, local.command, "command at seq {seq}");
+}
+
+/// How much earlier than the timeout the host may see the stop: the host starts its clock
+/// when the `Command` arrives, a little after the firmware started its own (after sending
+/// it), and the firmware's clock ticks in whole milliseconds.
+const EARLY_SLACK: Duration = Duration::from_millis(25);
+/// How much later: QEMU's clock follows the host's, but with two cores shared by the test
+/// threads, the other tests' QEMUs and cargo, the QEMU thread that delivers the stop and
+/// the test thread that reads it can each wait for a core (tens of ms under load). 250 ms
+/// keeps the check meaningful (half the timeout) without flaking on a busy machine.
+const LATE_MARGIN: Duration = Duration::from_millis(250);
+
+/// Sends a few sensor frames, goes silent and waits for the stop; returns how long it took.
+fn silence_until_stop(link: &mut QemuLink) -> Duration {
+    let timeout = link.failsafe_timeout();
+    let silent = Instant::now();
+    let msg = link.wait_for(timeout + LATE_MARGIN).expect("the UART");
+    let waited = silent.elapsed();
+    assert_eq!(
+        msg,
+        Some(CoreMsg::Stop(StopReason::SensorTimeout)),
+        "the next message after {waited:?} of silence"
+    );
+    assert!(
+        waited + EARLY_SLACK >= timeout && waited <= timeout + LATE_MARGIN,
+        "stop after {waited:?}, timeout {timeout:?}"
+    );
+    // Once: nothing more however long the host stays silent.
+    assert_eq!(link.wait_for(2 * timeout).expect("the UART"), None);
+    waited
+}
+
+#[test]
+fn the_firmware_stops_once_when_the_sensors_stop_and_the_episode_goes_on() {
+    if !prerequisites() {
+        return;
+    }
+    let seed = 3;
+    let mut link = QemuLink::start(&default_image(), Preset::Rescue, seed).expect("QEMU");
+    assert_eq!(
+        link.failsafe_timeout(),
+        Duration::from_millis(FAILSAFE_TIMEOUT_MS.into()),
+        "the HelloAck carries the firmware's timeout"
+    );
+    // Configured but not stepped yet: disarmed.
+    assert_eq!(link.wait_for(link.failsafe_timeout() * 2).unwrap(), None);
+
+    let mut twin = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), seed);
+    for seq in 0..5 {
+        step_both(&mut link, &mut twin, seq);
+    }
+    let first = silence_until_stop(&mut link);
+    assert_eq!(link.stops(), [StopReason::SensorTimeout]);
+
+    // The brain kept its state: the episode continues where it was.
+    for seq in 5..10 {
+        step_both(&mut link, &mut twin, seq);
+    }
+    assert_eq!(link.stops().len(), 1, "no stop while the sensors come");
+
+    // And the next sensors re-armed the fail-safe.
+    let second = silence_until_stop(&mut link);
+    assert_eq!(
+        link.stops(),
+        [StopReason::SensorTimeout, StopReason::SensorTimeout]
+    );
+    step_both(&mut link, &mut twin, 10);
+    println!(
+        "fail-safe: timeout {:?}; stops seen by the host after {first:?} and {second:?} of silence",
+        link.failsafe_timeout()
+    );
 }
