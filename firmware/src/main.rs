@@ -2,14 +2,14 @@
 //!
 //! Default build: the `hil-protocol` server on UART0. It decodes [`hil_protocol::HostMsg`]
 //! frames, runs a `brain_core::Brain<Fixed, N>` built from the preset the host configures and
-//! answers with [`hil_protocol::CoreMsg`] frames (see [`server`]). It never exits by itself;
-//! a panic exits QEMU with failure over semihosting (nothing goes out on the UART then).
+//! answers with [`hil_protocol::CoreMsg`] frames (see [`server`]), with a fail-safe stop
+//! when the sensor frames stop coming. It never exits by itself; a panic sends
+//! `CoreMsg::Stop(Panic)` on the UART and exits QEMU with failure over semihosting.
 //!
 //! `--features selfcheck`: the boot self-check of the mushroom bodies instead (one robot step
 //! of `MushroomBody<Fixed>` with full punishment and no odor must propose `Escape`; one line
 //! over semihosting, exit code 0 or 1).
 //!
-//! Not here yet: defmt logging and a fail-safe (see the README).
 #![no_std]
 #![no_main]
 
@@ -78,10 +78,14 @@ fn main() -> ! {
     }
 }
 
-/// Exits QEMU with failure; prints a fixed line over semihosting only (never on the UART,
-/// which carries binary frames), to keep `core::fmt` out of the image.
+/// Stops and reports, then exits QEMU with failure. In order: the precomputed
+/// `Stop(Panic)` frame on the UART (the host learns that zero velocity is commanded; on a
+/// real coprocessor the board would drop the motor-enable line first), then a fixed line over
+/// semihosting (never on the UART, which carries binary frames). No `core::fmt`: the frame is
+/// a constant and the line a fixed string.
 #[panic_handler]
 fn panic(_info: &core::panic::PanicInfo) -> ! {
+    board::panic_stop();
     host_print("flybrain firmware: panic\n");
     debug::exit(debug::EXIT_FAILURE);
     loop {

@@ -234,7 +234,12 @@ impl QemuLink {
             match self.stream.read(&mut self.rx) {
                 Ok(0) => {
                     self.rx.clear();
-                    return Err(LinkError::Unexpected("the firmware closed the UART".into()));
+                    let why = if self.stops.last() == Some(&StopReason::Panic) {
+                        "the firmware panicked (Stop(Panic)) and closed the UART"
+                    } else {
+                        "the firmware closed the UART"
+                    };
+                    return Err(LinkError::Unexpected(why.into()));
                 }
                 Ok(n) => self.rx.truncate(n),
                 Err(e)

@@ -10,7 +10,9 @@ use std::time::{Duration, Instant};
 use brain_core::io::SONARS;
 use brain_core::{Brain, BrainConfig, Fixed, Level, SensorFrame};
 use flybrain_tests::scenario;
-use hil_protocol::{CoreMsg, FAILSAFE_TIMEOUT_MS, Preset, StopReason};
+use hil_protocol::{
+    CoreMsg, FAILSAFE_TIMEOUT_MS, MAX_FRAME, Preset, StopReason, encode, stop_frame,
+};
 use host_sim::link::{QemuLink, default_image};
 use host_sim::sim::{Arith, RunOptions, run, run_on_firmware};
 
@@ -173,4 +175,20 @@ fn the_firmware_stops_once_when_the_sensors_stop_and_the_episode_goes_on() {
         "fail-safe: timeout {:?}; stops seen by the host after {first:?} and {second:?} of silence",
         link.failsafe_timeout()
     );
+}
+
+#[test]
+fn the_panic_handlers_frame_is_the_encoded_stop_panic() {
+    // What the firmware's panic handler writes on the UART (`board::panic_stop`).
+    let mut buf = [0u8; MAX_FRAME];
+    let encoded = encode(&CoreMsg::Stop(StopReason::Panic), &mut buf).unwrap();
+    assert_eq!(stop_frame(StopReason::Panic).as_slice(), encoded);
+    // And the image carries exactly these bytes (the handler writes the constant as it is).
+    if let Ok(elf) = std::fs::read(default_image()) {
+        let found = elf.windows(encoded.len()).filter(|w| *w == encoded).count();
+        assert!(
+            found >= 1,
+            "Stop(Panic) frame not found in the firmware image"
+        );
+    }
 }

@@ -24,6 +24,7 @@
 //! [`SYSTICK_HZ`] from that.
 
 use core::ptr::{read_volatile, write_volatile};
+use core::sync::atomic::{AtomicBool, Ordering};
 
 use cortex_m::peripheral::SYST;
 use cortex_m::peripheral::syst::SystClkSource;
@@ -47,6 +48,10 @@ pub const BAUD: u32 = 115_200;
 /// 200 MHz / (SYSDIV 15 + 1). (The UART divisors use [`CLOCK_HZ`], the silicon's value;
 /// QEMU ignores the baud rate.)
 pub const SYSTICK_HZ: u32 = 12_500_000;
+
+/// Set once UART0 is up: before that, a write would touch a clock-gated peripheral (a bus
+/// fault on silicon).
+static UART_UP: AtomicBool = AtomicBool::new(false);
 
 /// SysTick ticks per millisecond.
 const TICKS_PER_MS: u32 = SYSTICK_HZ / 1000;
@@ -110,6 +115,7 @@ fn write(addr: usize, value: u32) {
 /// once, before any other function here.
 pub fn init() {
     init_uart();
+    UART_UP.store(true, Ordering::Release);
     // `take` is `None` only when called twice; then SysTick already runs.
     if let Some(mut p) = cortex_m::Peripherals::take() {
         p.SYST.set_clock_source(SystClkSource::Core);
@@ -170,6 +176,15 @@ fn init_uart() {
     write(FBRD, fbrd);
     write(LCRH, LCRH_8N1_FIFO);
     write(CR, CR_ENABLE);
+}
+
+/// The panic handler's stop: sends the precomputed `CoreMsg::Stop(Panic)` frame, if the UART
+/// is up. (The motors are the host's here; a board that drives them would drop their
+/// enable line first.)
+pub fn panic_stop() {
+    if UART_UP.load(Ordering::Acquire) {
+        write_all(hil_protocol::stop_frame(hil_protocol::StopReason::Panic));
+    }
 }
 
 /// The next received byte, if any (does not block). Bytes with a framing, parity, break or

@@ -2,7 +2,8 @@
 //!
 //! Each board module gives `init()`, a non-blocking `read_byte() -> Option<u8>`, a blocking
 //! `write_all(&[u8])`, a `Clock` whose `now_ms(&mut self) -> u32` counts milliseconds
-//! (wrapping).
+//! (wrapping), and `panic_stop()`, the panic handler's stop (the `Stop(Panic)` frame on the
+//! line, once it is up).
 //!
 //! The motors are the host's here (the simulator drives the robot): the fail-safe stop is
 //! the `Stop` message. A board on a real coprocessor that switches the motor driver would
@@ -15,7 +16,7 @@
 #[allow(unsafe_code)]
 mod lm3s6965;
 #[cfg(feature = "lm3s6965")]
-pub use self::lm3s6965::{Clock, init, read_byte, write_all};
+pub use self::lm3s6965::{Clock, init, panic_stop, read_byte, write_all};
 
 #[cfg(not(feature = "lm3s6965"))]
 compile_error!("no board selected: enable the `lm3s6965` feature (on by default)");
