@@ -7,7 +7,9 @@ encoder is checked against hil-protocol's golden vector `testdata/host_hello.hex
 
 Usage (from firmware/):  python3 scripts/qemu_smoke.py [ELF]
 Exit code 0 when every reply is the expected one. With FLYBRAIN_DUMP=FILE, every reply
-frame is also written to FILE as one hex line.
+frame is also written to FILE as one hex line. QEMU's stdout (the firmware's defmt log) goes
+to FLYBRAIN_LOG=FILE if set (decode it with `host-sim firmware-log FILE --elf ELF`), else
+nowhere.
 """
 
 import os
@@ -168,7 +170,9 @@ class Link:
              "-monitor", "none", "-semihosting-config", "enable=on,target=native",
              "-chardev", f"socket,id=u0,path={self.path},server=on,wait=on",
              "-serial", "chardev:u0", "-kernel", elf],
-            stdin=subprocess.DEVNULL)
+            stdin=subprocess.DEVNULL,
+            stdout=open(os.environ["FLYBRAIN_LOG"], "wb") if os.environ.get("FLYBRAIN_LOG")
+            else subprocess.DEVNULL)
         start = time.time()
         while True:
             try:
@@ -262,6 +266,13 @@ def main() -> int:
                 print(f"FAIL step {seq}: {r}")
                 break
         print(f"ok   {n} Rescue steps: {(time.time() - t0) / n * 1e3:.2f} ms per round trip")
+        t0 = time.time()  # silence: the fail-safe stops once
+        reply = link.buf_reply()
+        ok = reply == ("Stop", "SensorTimeout") and 0.45 < time.time() - t0 < 1.0
+        failures += not ok
+        print(f"{'ok  ' if ok else 'FAIL'} silence: {reply} after {(time.time() - t0) * 1e3:.0f} ms")
+        check("Sensors after the stop", sensors(n, battery=10_000),
+              lambda r: r[0] == "Command" and r[2]["seq"] == n)
     finally:
         link.close()
         dump = os.environ.get("FLYBRAIN_DUMP")

@@ -13,6 +13,9 @@
 #![no_std]
 #![no_main]
 
+// The log macros, before the modules that use them.
+#[macro_use]
+mod log;
 // The self-check does not use the UART.
 #[cfg_attr(feature = "selfcheck", allow(dead_code, unused_imports))]
 mod board;
@@ -21,6 +24,13 @@ mod server;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
+// The defmt global logger: frames over semihosting to the host's stdout.
+#[cfg(feature = "defmt")]
+use defmt_semihosting as _;
+
+// Log lines carry the firmware's clock, in ms (shown as seconds.milliseconds).
+#[cfg(feature = "defmt")]
+defmt::timestamp!("{=u32:ms}", board::last_ms());
 
 /// One robot step with punishment and no odor must make the mushroom bodies escape.
 #[cfg(feature = "selfcheck")]
@@ -37,10 +47,19 @@ fn mb_self_check() -> bool {
 }
 
 /// Writes a fixed string to the host's stdout over semihosting (no `core::fmt`).
+#[cfg(feature = "selfcheck")]
 fn host_print(line: &str) {
     if let Ok(mut stdout) = hio::hstdout() {
         // Nothing to do if the host does not take it.
         let _ = stdout.write_all(line.as_bytes());
+    }
+}
+
+/// Writes a fixed string to the host's stderr over semihosting (no `core::fmt`): stdout
+/// carries the defmt frames.
+fn host_eprint(line: &str) {
+    if let Ok(mut stderr) = hio::hstderr() {
+        let _ = stderr.write_all(line.as_bytes());
     }
 }
 
@@ -70,6 +89,12 @@ fn main() -> ! {
     static mut SERVER: server::Server = server::Server::new();
     board::init();
     let mut clock = board::Clock::start();
+    info!(
+        "boot: flybrain firmware {=str}, protocol {=u16}, build {=u32:#010x}",
+        env!("CARGO_PKG_VERSION"),
+        hil_protocol::PROTOCOL_VERSION,
+        server::BUILD_ID
+    );
     loop {
         if let Some(byte) = board::read_byte() {
             SERVER.on_byte(byte, board::write_all);
@@ -80,13 +105,22 @@ fn main() -> ! {
 
 /// Stops and reports, then exits QEMU with failure. In order: the precomputed
 /// `Stop(Panic)` frame on the UART (the host learns that zero velocity is commanded; on a
-/// real coprocessor the board would drop the motor-enable line first), then a fixed line over
-/// semihosting (never on the UART, which carries binary frames). No `core::fmt`: the frame is
-/// a constant and the line a fixed string.
+/// real coprocessor the board would drop the motor-enable line first), a `panic` log line,
+/// then a fixed line on QEMU's stderr over semihosting (never on the UART, which carries
+/// binary frames, nor on stdout, which carries the log). No `core::fmt`: the frame is a
+/// constant, the log line and the text are fixed.
 #[panic_handler]
 fn panic(_info: &core::panic::PanicInfo) -> ! {
-    board::panic_stop();
-    host_print("flybrain firmware: panic\n");
+    use core::sync::atomic::{AtomicBool, Ordering};
+    /// A panic while reporting a panic (in the logger, say) goes straight to the exit.
+    static PANICKING: AtomicBool = AtomicBool::new(false);
+    if !PANICKING.swap(true, Ordering::Relaxed) {
+        board::panic_stop();
+        // Not the location: reading `info` keeps the formatting of every panic message
+        // (core::fmt, ~600 B of flash) in the image.
+        error!("panic");
+        host_eprint("flybrain firmware: panic\n");
+    }
     debug::exit(debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();

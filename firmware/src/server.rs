@@ -15,9 +15,9 @@ use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
-    CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT,
-    PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason, check_hello, encode, fnv1a,
-    stop_frame,
+    CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameDecoder, FrameError, HostMsg, MAX_FRAME,
+    MAX_REPORT, PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason, check_hello, encode,
+    fnv1a, stop_frame,
 };
 
 /// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
@@ -130,6 +130,10 @@ impl Server {
             // `>`: with a 1 ms tick, at least the whole timeout has passed.
             Watch::Since(t) if now_ms.wrapping_sub(t) > u32::from(FAILSAFE_TIMEOUT_MS) => {
                 self.watch = Watch::Stopped;
+                warn!(
+                    "fail-safe: no sensors for {=u32} ms, Stop(SensorTimeout) sent",
+                    now_ms.wrapping_sub(t)
+                );
                 // Zero velocity is commanded now; the message tells the host (and, on a real
                 // coprocessor, the board would drop the motor enable here). Precomputed, to
                 // keep a single instance of the encoder in flash.
@@ -147,7 +151,21 @@ impl Server {
         };
         let reply = match decoded {
             Ok(msg) => self.handle(msg),
-            Err(_) => Some(CoreMsg::Error(ErrorCode::BadFrame)),
+            Err(e) => {
+                let n = self.decoder.stats();
+                warn!(
+                    "bad frame ({=str}): {=u32} dropped so far (cobs {=u32}, crc {=u32}, \
+                     oversize {=u32}, payload {=u32}), {=u32} good",
+                    frame_error_name(e),
+                    n.errors(),
+                    n.bad_cobs,
+                    n.bad_crc,
+                    n.oversize,
+                    n.bad_payload,
+                    n.frames_ok
+                );
+                Some(CoreMsg::Error(ErrorCode::BadFrame))
+            }
         };
         if let Some(reply) = reply {
             // Every CoreMsg fits MAX_FRAME (hil-protocol checks it), so this cannot fail;
@@ -158,24 +176,43 @@ impl Server {
         }
     }
 
+    fn hello_ack(&self) -> CoreMsg {
+        CoreMsg::HelloAck {
+            protocol: PROTOCOL_VERSION,
+            schema: SCHEMA,
+            build_id: BUILD_ID,
+            max_frame: MAX_FRAME as u16,
+            max_detections: MAX_DETECTIONS as u8,
+            failsafe_ms: FAILSAFE_TIMEOUT_MS,
+        }
+    }
+
     fn handle(&mut self, msg: HostMsg) -> Option<CoreMsg> {
         match msg {
             HostMsg::Hello { protocol, schema } => Some(match check_hello(protocol, schema) {
-                Ok(()) => CoreMsg::HelloAck {
-                    protocol: PROTOCOL_VERSION,
-                    schema: SCHEMA,
-                    build_id: BUILD_ID,
-                    max_frame: MAX_FRAME as u16,
-                    max_detections: MAX_DETECTIONS as u8,
-                    failsafe_ms: FAILSAFE_TIMEOUT_MS,
-                },
-                Err(mismatch) => CoreMsg::Error(mismatch.error_code()),
+                Ok(()) => {
+                    info!(
+                        "hello: protocol {=u16}, schema {=u64:#x}: ok",
+                        protocol, schema
+                    );
+                    self.hello_ack()
+                }
+                Err(mismatch) => {
+                    warn!(
+                        "hello refused: host speaks protocol {=u16} (schema {=u64:#x}), core \
+                         {=u16} (schema {=u64:#x})",
+                        protocol, schema, PROTOCOL_VERSION, SCHEMA
+                    );
+                    CoreMsg::Error(mismatch.error_code())
+                }
             }),
+
             #[cfg(not(feature = "bsn-test"))]
             HostMsg::Configure {
                 preset: Preset::BsnTest,
                 ..
             } => {
+                warn!("configure: preset BsnTest is not built in (feature bsn-test)");
                 // The 4-drive brain is not built in: refuse, and hold no brain.
                 self.brain = AnyBrain::Empty;
                 self.watch = Watch::Off;
@@ -187,10 +224,21 @@ impl Server {
                 self.brain = AnyBrain::new(preset, seed);
                 // Armed by the first Sensors of the new brain.
                 self.watch = Watch::Off;
+                info!(
+                    "configure: preset {=str}, seed {=u64}",
+                    preset_name(preset),
+                    seed
+                );
                 None
             }
             HostMsg::Sensors(frame) => Some(match self.brain.step(&frame) {
                 Some(out) => {
+                    if self.watch == Watch::Stopped {
+                        info!(
+                            "fail-safe: sensors again, the episode goes on (robot step {=u32})",
+                            out.telemetry.robot_step
+                        );
+                    }
                     self.watch = Watch::Fed;
                     CoreMsg::Command(out.command, out.telemetry)
                 }
@@ -212,10 +260,32 @@ impl Server {
                 None => CoreMsg::Error(ErrorCode::NotConfigured),
             }),
             HostMsg::Reset => {
+                info!("reset: brain dropped");
                 self.brain = AnyBrain::Empty;
                 self.watch = Watch::Off;
                 None
             }
         }
+    }
+}
+
+/// The preset's name, for the log.
+fn preset_name(p: Preset) -> &'static str {
+    match p {
+        Preset::Olfactory => "Olfactory",
+        Preset::Visual => "Visual",
+        Preset::Ellipsoid => "Ellipsoid",
+        Preset::Rescue => "Rescue",
+        Preset::BsnTest => "BsnTest",
+    }
+}
+
+/// Why a frame was dropped, for the log.
+fn frame_error_name(e: FrameError) -> &'static str {
+    match e {
+        FrameError::BadCobs => "bad COBS",
+        FrameError::BadCrc => "bad CRC",
+        FrameError::Oversize => "oversize",
+        FrameError::BadPayload => "bad payload",
     }
 }

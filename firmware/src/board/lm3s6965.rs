@@ -24,6 +24,8 @@
 //! [`SYSTICK_HZ`] from that.
 
 use core::ptr::{read_volatile, write_volatile};
+#[cfg(feature = "defmt")]
+use core::sync::atomic::AtomicU32;
 use core::sync::atomic::{AtomicBool, Ordering};
 
 use cortex_m::peripheral::SYST;
@@ -52,6 +54,10 @@ pub const SYSTICK_HZ: u32 = 12_500_000;
 /// Set once UART0 is up: before that, a write would touch a clock-gated peripheral (a bus
 /// fault on silicon).
 static UART_UP: AtomicBool = AtomicBool::new(false);
+
+/// The time of the last [`Clock::now_ms`] reading, for log timestamps.
+#[cfg(feature = "defmt")]
+static LAST_MS: AtomicU32 = AtomicU32::new(0);
 
 /// SysTick ticks per millisecond.
 const TICKS_PER_MS: u32 = SYSTICK_HZ / 1000;
@@ -155,6 +161,8 @@ impl Clock {
         self.last = now;
         self.ms = self.ms.wrapping_add(self.sub / TICKS_PER_MS);
         self.sub %= TICKS_PER_MS;
+        #[cfg(feature = "defmt")]
+        LAST_MS.store(self.ms, Ordering::Relaxed);
         self.ms
     }
 }
@@ -176,6 +184,13 @@ fn init_uart() {
     write(FBRD, fbrd);
     write(LCRH, LCRH_8N1_FIFO);
     write(CR, CR_ENABLE);
+}
+
+/// The time of the last [`Clock::now_ms`] reading (ms): the timestamp of log lines, which
+/// need it without a `&mut Clock`.
+#[cfg(feature = "defmt")]
+pub fn last_ms() -> u32 {
+    LAST_MS.load(Ordering::Relaxed)
 }
 
 /// The panic handler's stop: sends the precomputed `CoreMsg::Stop(Panic)` frame, if the UART

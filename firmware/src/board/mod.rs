@@ -2,7 +2,7 @@
 //!
 //! Each board module gives `init()`, a non-blocking `read_byte() -> Option<u8>`, a blocking
 //! `write_all(&[u8])`, a `Clock` whose `now_ms(&mut self) -> u32` counts milliseconds
-//! (wrapping), and `panic_stop()`, the panic handler's stop (the `Stop(Panic)` frame on the
+//! (wrapping), `last_ms()` (the last reading, for log timestamps), and `panic_stop()`, the panic handler's stop (the `Stop(Panic)` frame on the
 //! line, once it is up).
 //!
 //! The motors are the host's here (the simulator drives the robot): the fail-safe stop is
@@ -15,6 +15,8 @@
 #[cfg(feature = "lm3s6965")]
 #[allow(unsafe_code)]
 mod lm3s6965;
+#[cfg(all(feature = "lm3s6965", feature = "defmt"))]
+pub use self::lm3s6965::last_ms;
 #[cfg(feature = "lm3s6965")]
 pub use self::lm3s6965::{Clock, init, panic_stop, read_byte, write_all};
 
