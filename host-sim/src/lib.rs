@@ -10,6 +10,7 @@
 //! | [`world`] | arena, P3-AT physics, sonar, odometry error, virtual sensors, battery |
 //! | [`sim`] | one episode: sense, step the brain, act, record |
 //! | [`link`] | the brain on the firmware under QEMU, over `hil-protocol` |
+//! | [`firmware_log`] | the firmware's defmt log (QEMU's stdout), decoded with the image |
 //! | [`outcomes`] | the paper's expected results, judged per episode |
 //! | [`record`] | the recorded data |
 //! | [`output`] | config.toml, steps.csv, neurons.csv, summary.json |
@@ -18,6 +19,7 @@
 
 pub mod batch;
 pub mod figures;
+pub mod firmware_log;
 pub mod link;
 pub mod outcomes;
 pub mod output;

@@ -93,6 +93,23 @@ pub struct QemuLink {
 impl QemuLink {
     /// Starts QEMU with `image`, performs the handshake and configures `preset` with `seed`.
     pub fn start(image: &Path, preset: Preset, seed: u64) -> Result<QemuLink, LinkError> {
+        Self::start_logged(image, preset, seed, None)
+    }
+
+    /// [`start`](Self::start), and with `firmware_log` QEMU's stdout — the firmware's defmt
+    /// log over semihosting — goes to that file (created), for
+    /// [`firmware_log::decode_files`](crate::firmware_log::decode_files) with `image`.
+    /// Without it, stdout goes nowhere.
+    pub fn start_logged(
+        image: &Path,
+        preset: Preset,
+        seed: u64,
+        firmware_log: Option<&Path>,
+    ) -> Result<QemuLink, LinkError> {
+        let stdout = match firmware_log {
+            Some(path) => Stdio::from(std::fs::File::create(path)?),
+            None => Stdio::null(),
+        };
         if !image.is_file() {
             return Err(LinkError::NoImage(image.to_path_buf()));
         }
@@ -122,7 +139,7 @@ impl QemuLink {
             .args(["-serial", "chardev:u0", "-kernel"])
             .arg(image)
             .stdin(Stdio::null())
-            .stdout(Stdio::null())
+            .stdout(stdout)
             .stderr(Stdio::null())
             .spawn()
             .map_err(|e| LinkError::Spawn {

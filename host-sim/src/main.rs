@@ -46,7 +46,8 @@ enum Command {
         no_neurons: bool,
         /// Where the brain runs: `inproc` (this process), or `qemu[:ELF]` (the firmware under
         /// QEMU, default image firmware/target/thumbv7m-none-eabi/release/flybrain-firmware;
-        /// an in-process twin checks every robot step's state digest).
+        /// an in-process twin checks every robot step's state digest). With qemu the
+        /// firmware's log goes to OUT/firmware.defmt (raw) and OUT/firmware.log (decoded).
         #[arg(long, default_value = "inproc", value_parser = parse_link)]
         link: LinkChoice,
     },
@@ -91,6 +92,15 @@ enum Command {
         /// The scenarios directory.
         #[arg(long, default_value = "scenarios")]
         dir: PathBuf,
+    },
+    /// Decode a raw firmware log (QEMU's stdout: defmt over semihosting) with the image that
+    /// wrote it, and print it.
+    FirmwareLog {
+        /// The raw log (e.g. OUT/firmware.defmt of a `run --link qemu`).
+        raw: PathBuf,
+        /// The firmware image that wrote it (default: the `cargo xtask firmware` image).
+        #[arg(long)]
+        elf: Option<PathBuf>,
     },
 }
 
@@ -155,6 +165,8 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 arith,
                 neurons: !no_neurons && s.figures.neurons,
             };
+            // With the firmware: its raw defmt log, decoded with the image after the run.
+            let mut firmware_log = None;
             let ep = match link {
                 LinkChoice::InProcess => run(&s, opts),
                 LinkChoice::Qemu(image) => {
@@ -162,10 +174,30 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         return Err("the firmware computes in fixed point: --arith fixed".into());
                     }
                     opts.neurons = false;
-                    host_sim::sim::run_on_firmware(&s, opts.seed, &image)?
+                    std::fs::create_dir_all(&out)?;
+                    let raw = out.join("firmware.defmt");
+                    let ep =
+                        host_sim::sim::run_on_firmware_logged(&s, opts.seed, &image, Some(&raw))?;
+                    firmware_log = Some((image, raw));
+                    ep
                 }
             };
-            let files = write_run(&out, &s, &opts, &ep)?;
+            let mut files = write_run(&out, &s, &opts, &ep)?;
+            if let Some((image, raw)) = firmware_log {
+                // The episode is written; a log that does not decode is only reported.
+                let path = out.join("firmware.log");
+                match host_sim::firmware_log::decode_files(&image, &raw) {
+                    Ok(log) => {
+                        std::fs::write(&path, log.text())?;
+                        files.push(raw);
+                        files.push(path);
+                        if log.malformed > 0 {
+                            say!("firmware log: {} malformed frames skipped", log.malformed);
+                        }
+                    }
+                    Err(e) => eprintln!("host-sim: firmware log not decoded: {e}"),
+                }
+            }
             say!(
                 "{} (seed {}, {}): {} robot steps",
                 ep.summary.scenario,
@@ -247,6 +279,17 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         }
         Command::List { dir } => list(&dir),
+        Command::FirmwareLog { raw, elf } => {
+            let elf = elf.unwrap_or_else(host_sim::link::default_image);
+            let log = host_sim::firmware_log::decode_files(&elf, &raw)?;
+            for line in &log.lines {
+                say!("{line}");
+            }
+            if log.malformed > 0 {
+                eprintln!("host-sim: {} malformed frames skipped", log.malformed);
+            }
+            Ok(())
+        }
     }
 }
 

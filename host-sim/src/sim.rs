@@ -147,6 +147,17 @@ pub fn preset(s: &Scenario) -> Preset {
 /// digest — the metric `firmware_digest_mismatches` and the outcome `firmware_bit_identical`;
 /// the metric `firmware_stops` counts the firmware's fail-safe stops (0 in a healthy run).
 pub fn run_on_firmware(s: &Scenario, seed: u64, image: &Path) -> Result<Episode, LinkError> {
+    run_on_firmware_logged(s, seed, image, None)
+}
+
+/// [`run_on_firmware`], with the firmware's raw defmt log (QEMU's stdout) written to
+/// `firmware_log` (see [`crate::firmware_log`]).
+pub fn run_on_firmware_logged(
+    s: &Scenario,
+    seed: u64,
+    image: &Path,
+    firmware_log: Option<&Path>,
+) -> Result<Episode, LinkError> {
     let opts = RunOptions {
         seed,
         arith: Arith::Fixed,
@@ -165,7 +176,7 @@ pub fn run_on_firmware(s: &Scenario, seed: u64, image: &Path) -> Result<Episode,
             "the scenario's [brain] overrides change the {p:?} preset; the firmware knows only the presets"
         )));
     }
-    let mut link = QemuLink::start(image, p, seed)?;
+    let mut link = QemuLink::start_logged(image, p, seed, firmware_log)?;
     match p {
         Preset::BsnTest => run_with::<Fixed, 4>(s, opts, bsn_config(s), Some(&mut link)),
         _ => run_with::<Fixed, 2>(s, opts, brain_config_2(s), Some(&mut link)),

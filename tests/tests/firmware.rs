@@ -13,8 +13,9 @@ use flybrain_tests::scenario;
 use hil_protocol::{
     CoreMsg, FAILSAFE_TIMEOUT_MS, MAX_FRAME, Preset, StopReason, encode, stop_frame,
 };
+use host_sim::firmware_log::{FirmwareLog, decode_files};
 use host_sim::link::{QemuLink, default_image};
-use host_sim::sim::{Arith, RunOptions, run, run_on_firmware};
+use host_sim::sim::{Arith, RunOptions, run, run_on_firmware, run_on_firmware_logged};
 
 fn prerequisites() -> bool {
     let qemu = std::process::Command::new("qemu-system-arm")
@@ -142,7 +143,10 @@ fn the_firmware_stops_once_when_the_sensors_stop_and_the_episode_goes_on() {
         return;
     }
     let seed = 3;
-    let mut link = QemuLink::start(&default_image(), Preset::Rescue, seed).expect("QEMU");
+    let dir = scratch_dir("failsafe");
+    let raw = dir.join("firmware.defmt");
+    let mut link =
+        QemuLink::start_logged(&default_image(), Preset::Rescue, seed, Some(&raw)).expect("QEMU");
     assert_eq!(
         link.failsafe_timeout(),
         Duration::from_millis(FAILSAFE_TIMEOUT_MS.into()),
@@ -175,6 +179,70 @@ fn the_firmware_stops_once_when_the_sensors_stop_and_the_episode_goes_on() {
         "fail-safe: timeout {:?}; stops seen by the host after {first:?} and {second:?} of silence",
         link.failsafe_timeout()
     );
+
+    // The firmware logged each stop and each resumption.
+    drop(link);
+    let log = read_log(&raw);
+    let count = |text: &str| log.lines.iter().filter(|l| l.contains(text)).count();
+    assert_eq!(count("WARN fail-safe: no sensors for 50"), 2, "{log:#?}");
+    assert_eq!(count("INFO fail-safe: sensors again"), 2, "{log:#?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A fresh directory for one test's files.
+fn scratch_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("flybrain-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    dir
+}
+
+/// The decoded firmware log: every frame whole.
+fn read_log(raw: &std::path::Path) -> FirmwareLog {
+    let log = decode_files(&default_image(), raw).expect("the firmware log decodes");
+    assert_eq!((log.malformed, log.trailing_bytes), (0, 0), "{log:#?}");
+    log
+}
+
+#[test]
+fn the_firmware_log_of_a_short_episode_decodes_with_boot_and_configure() {
+    if !prerequisites() {
+        return;
+    }
+    let dir = scratch_dir("log");
+    let raw = dir.join("firmware.defmt");
+    let ep = run_on_firmware_logged(&scenario("bsn"), 2, &default_image(), Some(&raw))
+        .expect("the bsn episode on the firmware");
+    assert_eq!(
+        ep.summary.outcomes.get("firmware_bit_identical"),
+        Some(&true)
+    );
+    let log = read_log(&raw);
+    for line in &log.lines {
+        println!("firmware log: {line}");
+    }
+    // "0.000 INFO boot: flybrain firmware 0.1.0, protocol 2, build 0x…"
+    let boot = format!(
+        "INFO boot: flybrain firmware {}, protocol {}, build 0x",
+        env!("CARGO_PKG_VERSION"),
+        hil_protocol::PROTOCOL_VERSION
+    );
+    assert!(log.lines[0].contains(&boot), "{log:#?}");
+    let hello = format!(
+        "INFO hello: protocol {}, schema ",
+        hil_protocol::PROTOCOL_VERSION
+    );
+    assert!(
+        log.lines[1].contains(&hello) && log.lines[1].ends_with(": ok"),
+        "{log:#?}"
+    );
+    assert!(
+        log.lines[2].ends_with("INFO configure: preset BsnTest, seed 2"),
+        "{log:#?}"
+    );
+    // A healthy episode logs nothing else: no stop, no bad frame, one line per event.
+    assert_eq!(log.lines.len(), 3, "{log:#?}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
