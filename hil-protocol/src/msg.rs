@@ -114,7 +114,8 @@ pub enum HostMsg {
     Reset,
 }
 
-/// Core → host.
+/// Core → host: one answer per request, in order, and the unsolicited [`CoreMsg::Stop`]
+/// that a host must accept at any time (see the crate docs).
 ///
 /// `Command` makes the enum about 600 bytes; without an allocator there is nothing to box it
 /// into, and the core builds one message at a time, so the size is accepted.
