@@ -4,7 +4,12 @@
 //! `Error(VersionMismatch | SchemaMismatch)`); `Configure` and `Reset` are not answered;
 //! `Sensors` → `Command`; `Query(Targets)` → `Report`; `Query(Digest)` → `Digest`; a frame
 //! that fails its COBS, CRC or payload decoding → `Error(BadFrame)`; `Sensors` or a query
-//! before `Configure` → `Error(NotConfigured)`. The core never speaks unasked.
+//! before `Configure` → `Error(NotConfigured)`.
+//!
+//! The one message sent unasked is the fail-safe's [`CoreMsg::Stop`]: once configured and
+//! stepped, when no valid `Sensors` follows the last `Command` within
+//! [`FAILSAFE_TIMEOUT_MS`], [`Server::poll`] sends `Stop(SensorTimeout)` once. The brain
+//! keeps its state; the next `Sensors` continues the episode and re-arms the timeout.
 //!
 //! `Sensors` are idempotent by sequence number: a `Sensors` frame with the same `seq` as the
 //! last one stepped is answered with the same `Command` frame again, byte for byte, without
@@ -16,8 +21,9 @@ use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
-    CoreMsg, ErrorCode, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT, PROTOCOL_VERSION, Preset,
-    QueryKind, SCHEMA, check_hello, encode, fnv1a,
+    CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameDecoder, FrameError, HostMsg, MAX_FRAME,
+    MAX_REPORT, PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason, check_hello, encode,
+    fnv1a, stop_frame,
 };
 
 /// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
@@ -88,7 +94,21 @@ impl AnyBrain {
     }
 }
 
-/// The server state: the frame decoder, the reply buffers and the brain (if configured).
+/// The fail-safe's watch over the host's sensor frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Watch {
+    /// Disarmed: no brain, or no `Sensors` since `Configure`.
+    Off,
+    /// A `Sensors` was just answered; [`Server::poll`] starts the clock.
+    Fed,
+    /// Waiting for the next `Sensors` since this time (ms).
+    Since(u32),
+    /// The stop was sent; waiting for the next `Sensors`.
+    Stopped,
+}
+
+/// The server state: the frame decoder, the reply buffer, the brain (if configured) and the
+/// fail-safe's watch.
 pub struct Server {
     decoder: FrameDecoder,
     /// Every reply but `Command`.
@@ -100,6 +120,7 @@ pub struct Server {
     /// The `seq` of the `Sensors` frame that `command` answers.
     command_seq: u32,
     brain: AnyBrain,
+    watch: Watch,
 }
 
 impl Server {
@@ -112,6 +133,29 @@ impl Server {
             command_len: 0,
             command_seq: 0,
             brain: AnyBrain::Empty,
+            watch: Watch::Off,
+        }
+    }
+
+    /// The fail-safe, called after every byte and whenever idle with the time
+    /// (`board::Clock::now_ms`): starts the clock after a `Command` has gone out, and sends
+    /// `Stop(SensorTimeout)` once when more than [`FAILSAFE_TIMEOUT_MS`] have passed since.
+    pub fn poll(&mut self, now_ms: u32, send: impl FnOnce(&[u8])) {
+        match self.watch {
+            Watch::Fed => self.watch = Watch::Since(now_ms),
+            // `>`: with a 1 ms tick, at least the whole timeout has passed.
+            Watch::Since(t) if now_ms.wrapping_sub(t) > u32::from(FAILSAFE_TIMEOUT_MS) => {
+                self.watch = Watch::Stopped;
+                warn!(
+                    "fail-safe: no sensors for {=u32} ms, Stop(SensorTimeout) sent",
+                    now_ms.wrapping_sub(t)
+                );
+                // Zero velocity is commanded now; the message tells the host (and, on a real
+                // coprocessor, the board would drop the motor enable here). Precomputed, to
+                // keep a single instance of the encoder in flash.
+                send(stop_frame(StopReason::SensorTimeout));
+            }
+            Watch::Off | Watch::Since(_) | Watch::Stopped => {}
         }
     }
 
@@ -127,7 +171,21 @@ impl Server {
                 return;
             }
             Ok(msg) => self.handle(msg),
-            Err(_) => Some(CoreMsg::Error(ErrorCode::BadFrame)),
+            Err(e) => {
+                let n = self.decoder.stats();
+                warn!(
+                    "bad frame ({=str}): {=u32} dropped so far (cobs {=u32}, crc {=u32}, \
+                     oversize {=u32}, payload {=u32}), {=u32} good",
+                    frame_error_name(e),
+                    n.errors(),
+                    n.bad_cobs,
+                    n.bad_crc,
+                    n.oversize,
+                    n.bad_payload,
+                    n.frames_ok
+                );
+                Some(CoreMsg::Error(ErrorCode::BadFrame))
+            }
         };
         if let Some(reply) = reply {
             // Every CoreMsg fits MAX_FRAME (hil-protocol checks it), so this cannot fail;
@@ -142,6 +200,7 @@ impl Server {
     fn sensors(&mut self, frame: &SensorFrame, send: impl FnOnce(&[u8])) {
         if self.command_len > 0 && frame.seq == self.command_seq {
             if let Some(again) = self.command.get(..self.command_len) {
+                self.watch = Watch::Fed;
                 send(again);
             }
             return;
@@ -152,44 +211,82 @@ impl Server {
             }
             return;
         };
+        if self.watch == Watch::Stopped {
+            info!(
+                "fail-safe: sensors again, the episode goes on (robot step {=u32})",
+                out.telemetry.robot_step
+            );
+        }
+        self.watch = Watch::Fed;
         // Fits MAX_FRAME (hil-protocol checks it); on failure the host times out.
-        if let Ok(f) = encode(&CoreMsg::Command(out.command, out.telemetry), &mut self.command) {
+        if let Ok(f) = encode(
+            &CoreMsg::Command(out.command, out.telemetry),
+            &mut self.command,
+        ) {
             self.command_len = f.len();
             self.command_seq = frame.seq;
             send(f);
         }
     }
 
+    /// No brain, no kept answer, no fail-safe watch.
     fn forget_brain(&mut self) {
         self.brain = AnyBrain::Empty;
         self.command_len = 0;
+        self.watch = Watch::Off;
+    }
+
+    fn hello_ack(&self) -> CoreMsg {
+        CoreMsg::HelloAck {
+            protocol: PROTOCOL_VERSION,
+            schema: SCHEMA,
+            build_id: BUILD_ID,
+            max_frame: MAX_FRAME as u16,
+            max_detections: MAX_DETECTIONS as u8,
+            failsafe_ms: FAILSAFE_TIMEOUT_MS,
+        }
     }
 
     fn handle(&mut self, msg: HostMsg) -> Option<CoreMsg> {
         match msg {
             HostMsg::Hello { protocol, schema } => Some(match check_hello(protocol, schema) {
-                Ok(()) => CoreMsg::HelloAck {
-                    protocol: PROTOCOL_VERSION,
-                    schema: SCHEMA,
-                    build_id: BUILD_ID,
-                    max_frame: MAX_FRAME as u16,
-                    max_detections: MAX_DETECTIONS as u8,
-                },
-                Err(mismatch) => CoreMsg::Error(mismatch.error_code()),
+                Ok(()) => {
+                    info!(
+                        "hello: protocol {=u16}, schema {=u64:#x}: ok",
+                        protocol, schema
+                    );
+                    self.hello_ack()
+                }
+                Err(mismatch) => {
+                    warn!(
+                        "hello refused: host speaks protocol {=u16} (schema {=u64:#x}), core \
+                         {=u16} (schema {=u64:#x})",
+                        protocol, schema, PROTOCOL_VERSION, SCHEMA
+                    );
+                    CoreMsg::Error(mismatch.error_code())
+                }
             }),
+
             #[cfg(not(feature = "bsn-test"))]
             HostMsg::Configure {
                 preset: Preset::BsnTest,
                 ..
             } => {
+                warn!("configure: preset BsnTest is not built in (feature bsn-test)");
                 // The 4-drive brain is not built in: refuse, and hold no brain.
                 self.forget_brain();
                 Some(CoreMsg::Error(ErrorCode::Unsupported))
             }
             HostMsg::Configure { preset, seed } => {
-                // Drop the old brain first: never two brains in RAM at once.
+                // Drop the old brain first: never two brains in RAM at once. The watch is
+                // armed by the first Sensors of the new brain.
                 self.forget_brain();
                 self.brain = AnyBrain::new(preset, seed);
+                info!(
+                    "configure: preset {=str}, seed {=u64}",
+                    preset_name(preset),
+                    seed
+                );
                 None
             }
             // Answered by `sensors`.
@@ -210,9 +307,31 @@ impl Server {
                 None => CoreMsg::Error(ErrorCode::NotConfigured),
             }),
             HostMsg::Reset => {
+                info!("reset: brain dropped");
                 self.forget_brain();
                 None
             }
         }
+    }
+}
+
+/// The preset's name, for the log.
+fn preset_name(p: Preset) -> &'static str {
+    match p {
+        Preset::Olfactory => "Olfactory",
+        Preset::Visual => "Visual",
+        Preset::Ellipsoid => "Ellipsoid",
+        Preset::Rescue => "Rescue",
+        Preset::BsnTest => "BsnTest",
+    }
+}
+
+/// Why a frame was dropped, for the log.
+fn frame_error_name(e: FrameError) -> &'static str {
+    match e {
+        FrameError::BadCobs => "bad COBS",
+        FrameError::BadCrc => "bad CRC",
+        FrameError::Oversize => "oversize",
+        FrameError::BadPayload => "bad payload",
     }
 }

@@ -10,6 +10,7 @@
 //! | [`world`] | arena, P3-AT physics, sonar, odometry error, virtual sensors, battery |
 //! | [`sim`] | one episode: sense, step the brain, act, record |
 //! | [`link`] | the brain behind a link (QEMU, TCP, serial), over `hil-protocol` |
+//! | [`firmware_log`] | the firmware's defmt log (QEMU's stdout), decoded with the image |
 //! | [`throughput`] | robot steps per second through each link |
 //! | [`outcomes`] | the paper's expected results, judged per episode |
 //! | [`record`] | the recorded data |
@@ -22,6 +23,7 @@
 pub mod accuracy;
 pub mod batch;
 pub mod figures;
+pub mod firmware_log;
 pub mod link;
 pub mod neuron_trace;
 pub mod outcomes;

@@ -145,8 +145,20 @@ pub fn preset(s: &Scenario) -> Preset {
 /// Runs one episode with the brain behind `spec` (in-process: [`run`] in fixed point): the
 /// remote brain's commands drive the robot, and an in-process twin (fixed point, same seed)
 /// checks every robot step's state digest — the metric `firmware_digest_mismatches` and the
-/// outcome `firmware_bit_identical`.
+/// outcome `firmware_bit_identical`; the metric `firmware_stops` counts the core's fail-safe
+/// stops (0 in a healthy run).
 pub fn run_on_link(s: &Scenario, seed: u64, spec: &LinkSpec) -> Result<Episode, LinkError> {
+    run_on_link_logged(s, seed, spec, None)
+}
+
+/// [`run_on_link`]; for `qemu`, the firmware's raw defmt log (QEMU's stdout) is written to
+/// `firmware_log` (see [`crate::firmware_log`]).
+pub fn run_on_link_logged(
+    s: &Scenario,
+    seed: u64,
+    spec: &LinkSpec,
+    firmware_log: Option<&Path>,
+) -> Result<Episode, LinkError> {
     if *spec == LinkSpec::InProcess {
         let opts = RunOptions {
             seed,
@@ -158,14 +170,24 @@ pub fn run_on_link(s: &Scenario, seed: u64, spec: &LinkSpec) -> Result<Episode, 
     let p = checked_preset(s)?;
     // Checked above: in-process returned.
     let mut link = spec
-        .open(p, seed)?
+        .open_logged(p, seed, firmware_log)?
         .ok_or_else(|| LinkError::Spec("no link to open".into()))?;
     run_linked(s, seed, link.as_mut())
 }
 
 /// Runs one episode on the firmware image under QEMU (see [`run_on_link`]).
 pub fn run_on_firmware(s: &Scenario, seed: u64, image: &Path) -> Result<Episode, LinkError> {
-    run_on_link(s, seed, &LinkSpec::Qemu(image.to_path_buf()))
+    run_on_firmware_logged(s, seed, image, None)
+}
+
+/// [`run_on_firmware`], with the firmware's raw defmt log written to `firmware_log`.
+pub fn run_on_firmware_logged(
+    s: &Scenario,
+    seed: u64,
+    image: &Path,
+    firmware_log: Option<&Path>,
+) -> Result<Episode, LinkError> {
+    run_on_link_logged(s, seed, &LinkSpec::Qemu(image.to_path_buf()), firmware_log)
 }
 
 /// The scenario's firmware preset, if its brain is that preset exactly (the firmware knows
@@ -448,6 +470,8 @@ fn run_with<S: Scalar, const N: usize>(
         );
         metrics.insert("firmware_digest_mismatches".into(), mismatches as f64);
         let st = l.stats();
+        // Fail-safe stops the core sent during the episode (0 when the host kept pace).
+        metrics.insert("firmware_stops".into(), st.stops as f64);
         metrics.insert("link_retries".into(), st.retries as f64);
         metrics.insert(
             "link_frames_dropped".into(),

@@ -124,7 +124,7 @@ fn faulty_episode(to_core: bool, seed: u64) {
         attempts: 4,
     };
     let preset = checked_preset(&s).unwrap();
-    let mut link = QemuLink::start_with(&default_image(), preset, seed, policy, |u| {
+    let mut link = QemuLink::start_with(&default_image(), preset, seed, policy, None, |u| {
         FaultyTransport::new(u, cfg)
     })
     .unwrap_or_else(|e| panic!("{e}"));
@@ -240,6 +240,7 @@ fn a_core_of_another_protocol_version_is_refused_naming_both() {
         build_id: 0,
         max_frame: 661,
         max_detections: 8,
+        failsafe_ms: 500,
     }));
     let e = open_tcp(&addr, Preset::Rescue, 1).err().expect("refused");
     let msg = e.to_string();

@@ -17,6 +17,9 @@
 //!   ([`LinkStats`]): frames that fail COBS/CRC/decoding, the core's `Error(BadFrame)` for a
 //!   frame the line spoiled on the way in, and answers to an earlier or repeated request
 //!   (a `Command` whose telemetry `seq` is not the one asked for).
+//! - The core's one unsolicited message, `CoreMsg::Stop` (its fail-safe: no sensors within
+//!   the `failsafe_ms` of its `HelloAck`, or a panic), is accepted at any time: it is recorded
+//!   ([`FramedLink::stops`]) and the wait goes on.
 
 mod fault;
 mod qemu;
@@ -30,7 +33,7 @@ use std::time::{Duration, Instant};
 use brain_core::{MotorCommand, SensorFrame, TargetReport, Telemetry};
 use hil_protocol::{
     CoreMsg, DELIMITER, DecoderStats, ErrorCode, FrameDecoder, HostMsg, MAX_FRAME,
-    PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, check_hello_ack, encode,
+    PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason, check_hello_ack, encode,
 };
 use serde::Serialize;
 
@@ -117,6 +120,8 @@ pub struct LinkStats {
     /// Good answers that did not answer the request waited for (duplicates, answers to a
     /// request sent again, answers to garbage), dropped.
     pub stale: u64,
+    /// `Stop` messages from the core (its fail-safe; 0 while the host keeps pace).
+    pub stops: u64,
 }
 
 /// [`DecoderStats`], serializable.
@@ -194,6 +199,10 @@ pub struct FramedLink<T> {
     rx_pos: usize,
     rx_len: usize,
     stats: LinkStats,
+    /// Every `Stop` the core sent, in order.
+    stops: Vec<StopReason>,
+    /// The core's fail-safe timeout, from its `HelloAck`.
+    failsafe: Duration,
 }
 
 /// Bytes read from the transport at a time.
@@ -222,6 +231,8 @@ impl<T: Read + Write + Send> FramedLink<T> {
             rx_pos: 0,
             rx_len: 0,
             stats: LinkStats::default(),
+            stops: Vec::new(),
+            failsafe: Duration::ZERO,
         };
         link.io.write_all(&[DELIMITER])?;
         let hello = HostMsg::Hello {
@@ -230,8 +241,11 @@ impl<T: Read + Write + Send> FramedLink<T> {
         };
         let ack = link.request(&hello, "the handshake (Hello)", |m| match m {
             CoreMsg::HelloAck {
-                protocol, schema, ..
-            } => Some(Ok((*protocol, *schema))),
+                protocol,
+                schema,
+                failsafe_ms,
+                ..
+            } => Some(Ok((*protocol, *schema, *failsafe_ms))),
             CoreMsg::Error(
                 code @ (ErrorCode::VersionMismatch
                 | ErrorCode::SchemaMismatch
@@ -240,11 +254,14 @@ impl<T: Read + Write + Send> FramedLink<T> {
             _ => None,
         })?;
         match ack {
-            Ok((protocol, schema)) => check_hello_ack(protocol, schema).map_err(|m| {
-                LinkError::Handshake(format!(
-                    "{m}: rebuild and flash the firmware from this source tree (cargo xtask firmware)"
-                ))
-            })?,
+            Ok((protocol, schema, failsafe_ms)) => {
+                check_hello_ack(protocol, schema).map_err(|m| {
+                    LinkError::Handshake(format!(
+                        "{m}: rebuild and flash the firmware from this source tree (cargo xtask firmware)"
+                    ))
+                })?;
+                link.failsafe = Duration::from_millis(failsafe_ms.into());
+            }
             Err(code) => {
                 return Err(LinkError::Handshake(format!(
                     "the core refused our protocol {PROTOCOL_VERSION} / schema {SCHEMA:#018x} ({code:?}): rebuild and flash the firmware from this source tree (cargo xtask firmware)"
@@ -314,6 +331,8 @@ impl<T: Read + Write + Send> FramedLink<T> {
                     return Ok(r);
                 }
                 match m {
+                    // Recorded by `receive`; the answer is still to come.
+                    CoreMsg::Stop(_) => {}
                     CoreMsg::Error(ErrorCode::BadFrame) => self.stats.rejected_by_core += 1,
                     _ => self.stats.stale += 1,
                 }
@@ -335,6 +354,10 @@ impl<T: Read + Write + Send> FramedLink<T> {
                 let byte = self.rx[self.rx_pos];
                 self.rx_pos += 1;
                 if let Some(Ok(m)) = self.decoder.push::<CoreMsg>(byte) {
+                    if let CoreMsg::Stop(reason) = m {
+                        self.stops.push(reason);
+                        self.stats.stops += 1;
+                    }
                     return Ok(Some(m));
                 }
             }
@@ -343,10 +366,12 @@ impl<T: Read + Write + Send> FramedLink<T> {
             }
             match self.io.read(&mut self.rx) {
                 Ok(0) => {
-                    return Err(LinkError::Unexpected(format!(
-                        "{} closed the line",
-                        self.place
-                    )));
+                    let why = if self.stops.last() == Some(&StopReason::Panic) {
+                        "the firmware panicked (Stop(Panic)) and closed the line"
+                    } else {
+                        "closed the line"
+                    };
+                    return Err(LinkError::Unexpected(format!("{}: {why}", self.place)));
                 }
                 Ok(n) => {
                     self.rx_pos = 0;
@@ -362,6 +387,22 @@ impl<T: Read + Write + Send> FramedLink<T> {
                 Err(e) => return Err(e.into()),
             }
         }
+    }
+
+    /// Listens without sending: the next message the core sends within `timeout`, `Stop`
+    /// included (and recorded), or `None`.
+    pub fn wait_for(&mut self, timeout: Duration) -> Result<Option<CoreMsg>, LinkError> {
+        self.receive(Instant::now() + timeout)
+    }
+
+    /// Every `Stop` the core has sent so far, in order.
+    pub fn stops(&self) -> &[StopReason] {
+        &self.stops
+    }
+
+    /// The core's fail-safe timeout, as its `HelloAck` gave it.
+    pub fn failsafe_timeout(&self) -> Duration {
+        self.failsafe
     }
 
     /// The transport (for tests that look at what it counted).
@@ -503,9 +544,26 @@ impl LinkSpec {
 
     /// Opens the link and configures `preset` with `seed`; `None` for in-process.
     pub fn open(&self, preset: Preset, seed: u64) -> Result<Option<Box<dyn Link>>, LinkError> {
+        self.open_logged(preset, seed, None)
+    }
+
+    /// [`open`](Self::open); for `qemu`, the firmware's raw defmt log (QEMU's stdout) goes
+    /// to `firmware_log` (see [`crate::firmware_log`]). A core on a line logs on its own
+    /// channel (RTT on a probe), not here.
+    pub fn open_logged(
+        &self,
+        preset: Preset,
+        seed: u64,
+        firmware_log: Option<&std::path::Path>,
+    ) -> Result<Option<Box<dyn Link>>, LinkError> {
         Ok(match self {
             LinkSpec::InProcess => None,
-            LinkSpec::Qemu(image) => Some(Box::new(QemuLink::start(image, preset, seed)?)),
+            LinkSpec::Qemu(image) => Some(Box::new(QemuLink::start_logged(
+                image,
+                preset,
+                seed,
+                firmware_log,
+            )?)),
             LinkSpec::Tcp(addr) => Some(Box::new(open_tcp(addr, preset, seed)?)),
             LinkSpec::Serial { path, baud } => {
                 Some(Box::new(open_serial(path, *baud, preset, seed)?))

@@ -12,7 +12,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use brain_core::{MotorCommand, SensorFrame, TargetReport, Telemetry};
-use hil_protocol::Preset;
+use hil_protocol::{CoreMsg, Preset, StopReason};
 
 use super::{FramedLink, Link, LinkError, LinkStats, POLL, RetryPolicy};
 
@@ -50,22 +50,40 @@ pub struct QemuLink<T = UnixStream> {
 impl QemuLink {
     /// Starts QEMU with `image`, performs the handshake and configures `preset` with `seed`.
     pub fn start(image: &Path, preset: Preset, seed: u64) -> Result<QemuLink, LinkError> {
-        QemuLink::start_with(image, preset, seed, RetryPolicy::QEMU, |s| s)
+        QemuLink::start_logged(image, preset, seed, None)
+    }
+
+    /// [`start`](Self::start), and with `firmware_log` QEMU's stdout — the firmware's defmt
+    /// log over semihosting — goes to that file (created), for
+    /// [`firmware_log::decode_files`](crate::firmware_log::decode_files) with `image`.
+    /// Without it, stdout goes nowhere.
+    pub fn start_logged(
+        image: &Path,
+        preset: Preset,
+        seed: u64,
+        firmware_log: Option<&Path>,
+    ) -> Result<QemuLink, LinkError> {
+        QemuLink::start_with(image, preset, seed, RetryPolicy::QEMU, firmware_log, |s| s)
     }
 }
 
 impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
-    /// [`QemuLink::start`] with a retry policy and the UART stream wrapped by `wrap`.
+    /// [`QemuLink::start_logged`] with a retry policy and the UART stream wrapped by `wrap`.
     pub fn start_with(
         image: &Path,
         preset: Preset,
         seed: u64,
         policy: RetryPolicy,
+        firmware_log: Option<&Path>,
         wrap: impl FnOnce(UnixStream) -> T,
     ) -> Result<QemuLink<T>, LinkError> {
         if !image.is_file() {
             return Err(LinkError::NoImage(image.to_path_buf()));
         }
+        let stdout = match firmware_log {
+            Some(path) => Stdio::from(std::fs::File::create(path)?),
+            None => Stdio::null(),
+        };
         static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
         let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let socket =
@@ -92,7 +110,7 @@ impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
             .args(["-serial", "chardev:u0", "-kernel"])
             .arg(image)
             .stdin(Stdio::null())
-            .stdout(Stdio::null())
+            .stdout(stdout)
             .stderr(Stdio::null())
             .spawn()
             .map_err(|e| LinkError::Spawn {
@@ -125,6 +143,21 @@ impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
     /// The link inside (for its transport).
     pub fn framed(&self) -> &FramedLink<T> {
         &self.link
+    }
+
+    /// See [`FramedLink::wait_for`].
+    pub fn wait_for(&mut self, timeout: Duration) -> Result<Option<CoreMsg>, LinkError> {
+        self.link.wait_for(timeout)
+    }
+
+    /// See [`FramedLink::stops`].
+    pub fn stops(&self) -> &[StopReason] {
+        self.link.stops()
+    }
+
+    /// See [`FramedLink::failsafe_timeout`].
+    pub fn failsafe_timeout(&self) -> Duration {
+        self.link.failsafe_timeout()
     }
 }
 
