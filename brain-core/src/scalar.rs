@@ -166,24 +166,57 @@ const MAX_COEF_SHIFT: u32 = 62;
 
 impl FixedCoef {
     /// Converts a parameter: NaN → 0, ±∞ and |x| ≥ 2³⁰ saturate.
-    pub fn new(x: f64) -> Self {
-        if x.is_nan() || x == 0.0 {
+    ///
+    /// The exponent is the largest `shift ≤ 62` with `|x| · 2^shift < 2³⁰`, and the mantissa
+    /// `x · 2^shift` rounded to nearest, ties away from zero. Integer operations on the bits
+    /// of `x` only (exact; no floating-point code on an MCU without an FPU).
+    pub const fn new(x: f64) -> Self {
+        const ZERO: FixedCoef = FixedCoef {
+            mantissa: 0,
+            shift: 0,
+        };
+        let Some(d) = Decoded::of(x) else {
+            return ZERO;
+        };
+        let Some((m, e)) = d.finite else {
+            // ±∞: saturated at shift 0.
             return FixedCoef {
-                mantissa: 0,
+                mantissa: if d.negative { i32::MIN } else { i32::MAX },
                 shift: 0,
             };
-        }
-        let limit = (1u64 << 30) as f64;
-        let mut shift = MAX_COEF_SHIFT;
-        while shift > 0 && libm::fabs(x) * ((1u64 << shift) as f64) >= limit {
-            shift -= 1;
-        }
-        let scaled = libm::round(x * ((1u64 << shift) as f64));
-        // `as` saturates: only |x| ≥ 2³⁰ at shift 0 reaches the i32 limits.
-        FixedCoef {
-            mantissa: scaled as i32,
-            shift,
-        }
+        };
+        // |x| = m · 2^e with 2^top ≤ m < 2^(top + 1): floor(log2 |x|) = top + e.
+        let top = (63 - m.leading_zeros()) as i32;
+        let log2 = top + e;
+        let shift = if log2 >= 29 {
+            0
+        } else if 29 - log2 > MAX_COEF_SHIFT as i32 {
+            MAX_COEF_SHIFT
+        } else {
+            (29 - log2) as u32
+        };
+        // |x| · 2^shift = m · 2^t, rounded half away from zero.
+        let t = e + shift as i32;
+        let magnitude: u64 = if t >= 0 {
+            // Only |x| ≥ 2³⁰ (shift 0) gets here with a value beyond i32: saturate.
+            if top + t >= 31 { 1u64 << 31 } else { m << t }
+        } else if -t > 54 {
+            0
+        } else {
+            (m + (1u64 << (-t - 1))) >> -t
+        };
+        let mantissa = if d.negative {
+            if magnitude >= 1u64 << 31 {
+                i32::MIN
+            } else {
+                -(magnitude as i32)
+            }
+        } else if magnitude > i32::MAX as u64 {
+            i32::MAX
+        } else {
+            magnitude as i32
+        };
+        FixedCoef { mantissa, shift }
     }
 
     /// `x · self`, rounded to nearest and saturated.
@@ -196,6 +229,30 @@ impl FixedCoef {
             (wide + (1i64 << (self.shift - 1))) >> self.shift
         };
         Fixed::from_bits(saturate_bits(rounded))
+    }
+}
+
+/// An `f64` taken apart: `None` for NaN and ±0.
+struct Decoded {
+    negative: bool,
+    /// `Some((m, e))`: the magnitude is `m · 2^e` exactly (`m < 2⁵³`); `None`: infinite.
+    finite: Option<(u64, i32)>,
+}
+
+impl Decoded {
+    const fn of(x: f64) -> Option<Decoded> {
+        let bits = x.to_bits();
+        let negative = bits >> 63 != 0;
+        let biased = ((bits >> 52) & 0x7FF) as i32;
+        let fraction = bits & ((1u64 << 52) - 1);
+        let finite = match biased {
+            0x7FF if fraction != 0 => return None, // NaN
+            0x7FF => None,
+            0 if fraction == 0 => return None, // ±0
+            0 => Some((fraction, -1074)),      // subnormal
+            _ => Some((fraction | (1u64 << 52), biased - 1075)),
+        };
+        Some(Decoded { negative, finite })
     }
 }
 
@@ -220,6 +277,53 @@ impl Fixed {
     #[inline]
     pub const fn to_bits(self) -> i32 {
         self.0.to_bits()
+    }
+
+    /// `x` rounded to nearest, ties to even, saturated at the range ends; NaN → zero (what
+    /// `fixed`'s `saturating_from_num` gives). Integer operations on the bits of `x` only.
+    pub const fn from_f64_exact(x: f64) -> Fixed {
+        let Some(d) = Decoded::of(x) else {
+            return Fixed::ZERO;
+        };
+        // The value in units of 2⁻¹⁶, as a magnitude saturated at 2³¹.
+        let magnitude: u64 = match d.finite {
+            None => 1u64 << 31,
+            Some((m, e)) => {
+                let t = e + FRAC_BITS as i32;
+                if t >= 0 {
+                    // m · 2^t ≥ 2³¹ saturates (and m << t must not overflow).
+                    if (63 - m.leading_zeros()) as i32 + t >= 31 {
+                        1u64 << 31
+                    } else {
+                        m << t
+                    }
+                } else if -t > 54 {
+                    0
+                } else {
+                    let s = -t as u32;
+                    let q = m >> s;
+                    let rest = m & ((1u64 << s) - 1);
+                    let half = 1u64 << (s - 1);
+                    if rest > half || (rest == half && q & 1 == 1) {
+                        q + 1
+                    } else {
+                        q
+                    }
+                }
+            }
+        };
+        let bits = if d.negative {
+            if magnitude >= 1u64 << 31 {
+                i32::MIN
+            } else {
+                -(magnitude as i32)
+            }
+        } else if magnitude > i32::MAX as u64 {
+            i32::MAX
+        } else {
+            magnitude as i32
+        };
+        Fixed::from_bits(bits)
     }
 }
 
@@ -303,11 +407,7 @@ impl Scalar for Fixed {
 
     #[inline]
     fn from_f64(x: f64) -> Self {
-        if x.is_nan() {
-            return Fixed::ZERO;
-        }
-        // `saturating_from_num` rounds to nearest, ties to even.
-        Fixed(I16F16::saturating_from_num(x))
+        Fixed::from_f64_exact(x)
     }
 
     #[inline]
@@ -499,6 +599,89 @@ mod tests {
         assert_eq!(Fixed::from_f64(-1e12), Fixed::MIN);
         assert_eq!(Fixed::from_f64(f64::NAN), Fixed::ZERO);
         assert_eq!(Fixed::from_f64(f64::INFINITY), Fixed::MAX);
+    }
+
+    /// The conversions as they were written with floating-point operations: the integer
+    /// versions must give the very same bits.
+    fn coef_by_float(x: f64) -> FixedCoef {
+        if x.is_nan() || x == 0.0 {
+            return FixedCoef {
+                mantissa: 0,
+                shift: 0,
+            };
+        }
+        let limit = (1u64 << 30) as f64;
+        let mut shift = MAX_COEF_SHIFT;
+        while shift > 0 && libm::fabs(x) * ((1u64 << shift) as f64) >= limit {
+            shift -= 1;
+        }
+        let scaled = libm::round(x * ((1u64 << shift) as f64));
+        FixedCoef {
+            mantissa: scaled as i32,
+            shift,
+        }
+    }
+
+    fn fixed_by_fixed_crate(x: f64) -> Fixed {
+        if x.is_nan() {
+            return Fixed::ZERO;
+        }
+        Fixed(I16F16::saturating_from_num(x))
+    }
+
+    #[test]
+    fn integer_conversions_match_the_float_ones() {
+        let check = |x: f64| {
+            assert_eq!(FixedCoef::new(x), coef_by_float(x), "coef of {x:e}");
+            assert_eq!(
+                Fixed::from_f64(x),
+                fixed_by_fixed_crate(x),
+                "fixed of {x:e}"
+            );
+        };
+        for x in [
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            f64::MAX,
+            f64::MIN,
+            core::f64::consts::E,
+            1.732_050_807_568_877_2,
+        ] {
+            check(x);
+        }
+        for k in -80..=80 {
+            let p = libm::ldexp(1.0, k);
+            for d in [-1.0, -0.5, 0.0, 0.5, 1.0] {
+                let v = p + d * libm::ldexp(1.0, k - 17);
+                for x in [v, -v, p * 1.5, -p * 1.5] {
+                    check(x);
+                }
+            }
+            // Ties of both roundings: odd multiples of a half.
+            for j in 0..8 {
+                let v = libm::ldexp(2.0 * j as f64 + 1.0, k - 1);
+                check(v);
+                check(-v);
+            }
+        }
+        // A deterministic spread of bit patterns (xorshift), and of values the size of
+        // model parameters and states.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            check(f64::from_bits(state));
+            check((state >> 11) as f64 / (1u64 << 53) as f64 * 2e5 - 1e5);
+            check((state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0);
+        }
     }
 
     #[test]
