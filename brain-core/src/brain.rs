@@ -568,6 +568,8 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
     /// Approach the nearest attractive object that is neither dangerous nor visited lately.
     fn approach(&mut self, frame: &SensorFrame) -> Option<MotorCommand> {
         let m = self.motion;
+        // A reference into the frame, not a copy: copying the `Option<Detection>` made the
+        // firmware link a 1.6 KiB `memmove` for it (docs/decisions/0006-firmware-size.md).
         let candidate = frame
             .detections
             .iter()
@@ -575,8 +577,7 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             .filter(|d| !self.feared(&d.features))
             .filter(|d| !self.recently_visited(&d.features))
             .filter(|d| !self.is_stored_target(&d.features))
-            .min_by_key(|d| d.distance_mm)
-            .copied()?;
+            .min_by_key(|d| d.distance_mm)?;
         let gap = candidate.distance_mm as i32 - m.approach_stop_mm as i32;
         if gap <= 0 {
             // Reached: remember the visit, recognise a target, go on exploring.
