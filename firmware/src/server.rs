@@ -10,8 +10,8 @@ use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
-    CoreMsg, ErrorCode, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT, PROTOCOL_VERSION, Preset,
-    QueryKind, SCHEMA, check_hello, encode, fnv1a,
+    CoreMsg, ErrorCode, FrameDecoder, FrameError, HostMsg, MAX_FRAME, MAX_REPORT, PROTOCOL_VERSION,
+    Preset, QueryKind, SCHEMA, check_hello, encode, fnv1a,
 };
 
 /// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
@@ -41,17 +41,20 @@ enum AnyBrain {
 
 impl AnyBrain {
     fn new(preset: Preset, seed: u64) -> Self {
-        let two = |cfg: BrainConfig<2>| AnyBrain::Two(Brain::new(&cfg, seed));
-        match preset {
-            Preset::Olfactory => two(BrainConfig::olfactory()),
-            Preset::Visual => two(BrainConfig::visual()),
-            Preset::Ellipsoid => two(BrainConfig::ellipsoid()),
-            Preset::Rescue => two(BrainConfig::rescue()),
+        // One call of `Brain::<Fixed, 2>::new` for the four 2-drive presets.
+        let cfg = match preset {
+            Preset::Olfactory => BrainConfig::olfactory(),
+            Preset::Visual => BrainConfig::visual(),
+            Preset::Ellipsoid => BrainConfig::ellipsoid(),
+            Preset::Rescue => BrainConfig::rescue(),
             #[cfg(feature = "bsn-test")]
-            Preset::BsnTest => AnyBrain::Four(Brain::new(&BrainConfig::<4>::bsn_test(), seed)),
+            Preset::BsnTest => {
+                return AnyBrain::Four(Brain::new(&BrainConfig::<4>::bsn_test(), seed));
+            }
             #[cfg(not(feature = "bsn-test"))]
-            Preset::BsnTest => AnyBrain::Empty,
-        }
+            Preset::BsnTest => return AnyBrain::Empty,
+        };
+        AnyBrain::Two(Brain::new(&cfg, seed))
     }
 
     fn step(&mut self, frame: &SensorFrame) -> Option<StepOutput> {
@@ -102,24 +105,76 @@ impl Server {
     /// Feeds one received byte; when it completes a frame that needs an answer, hands the
     /// encoded reply frame (delimiter included) to `send`.
     pub fn on_byte(&mut self, byte: u8, send: impl FnOnce(&[u8])) {
-        let Some(decoded) = self.decoder.push::<HostMsg>(byte) else {
-            return;
+        // Matched by reference: no second copy of the message on this frame.
+        let decoded = self.decode(byte);
+        let reply = match &decoded {
+            None => return,
+            Some(Ok(HostMsg::Sensors(frame))) => self.sensors(frame),
+            Some(Ok(HostMsg::Configure { preset, seed })) => self.configure(*preset, *seed),
+            Some(Ok(msg)) => self.handle(msg),
+            Some(Err(_)) => self.error(ErrorCode::BadFrame),
         };
-        let reply = match decoded {
-            Ok(msg) => self.handle(msg),
-            Err(_) => Some(CoreMsg::Error(ErrorCode::BadFrame)),
-        };
-        if let Some(reply) = reply {
-            // Every CoreMsg fits MAX_FRAME (hil-protocol checks it), so this cannot fail;
-            // if it did, sending nothing makes the host time out rather than read garbage.
-            if let Ok(frame) = encode(&reply, &mut self.tx) {
-                send(frame);
-            }
+        if let Some(len) = reply {
+            send(&self.tx[..len]);
         }
     }
 
-    fn handle(&mut self, msg: HostMsg) -> Option<CoreMsg> {
-        match msg {
+    // Decoding, the robot step, the configuration and the other requests each have a stack
+    // frame of their own (`inline(never)`): inlined into `on_byte`, their large temporaries
+    // (the decoded frame, the step's telemetry, the new brain, a `CoreMsg`) would all be on
+    // the stack at once, for every message. docs/decisions/0006-firmware-size.md.
+
+    /// The decoder's next message, if `byte` completes a frame.
+    #[inline(never)]
+    fn decode(&mut self, byte: u8) -> Option<Result<HostMsg, FrameError>> {
+        self.decoder.push::<HostMsg>(byte)
+    }
+
+    /// Encodes `reply` into the reply buffer; the frame's length.
+    ///
+    /// Every CoreMsg fits MAX_FRAME (hil-protocol checks it), so this cannot fail; if it did,
+    /// sending nothing makes the host time out rather than read garbage.
+    #[inline(never)]
+    fn encode(&mut self, reply: &CoreMsg) -> Option<usize> {
+        encode(reply, &mut self.tx).ok().map(|frame| frame.len())
+    }
+
+    /// Encodes `Error(code)`. A [`CoreMsg`] is as large as its largest variant (the step's
+    /// telemetry), so even an error is built out of line.
+    #[inline(never)]
+    fn error(&mut self, code: ErrorCode) -> Option<usize> {
+        self.encode(&CoreMsg::Error(code))
+    }
+
+    /// `Sensors` → `Command`, or `Error(NotConfigured)`.
+    #[inline(never)]
+    fn sensors(&mut self, frame: &SensorFrame) -> Option<usize> {
+        let reply = match self.brain.step(frame) {
+            Some(out) => CoreMsg::Command(out.command, out.telemetry),
+            None => CoreMsg::Error(ErrorCode::NotConfigured),
+        };
+        self.encode(&reply)
+    }
+
+    /// `Configure`: the brain is rebuilt; no answer (`Error(Unsupported)` for the 4-drive
+    /// brain when it is not built in).
+    #[inline(never)]
+    fn configure(&mut self, preset: Preset, seed: u64) -> Option<usize> {
+        // Drop the old brain first: never two brains in RAM at once.
+        self.brain = AnyBrain::Empty;
+        #[cfg(not(feature = "bsn-test"))]
+        if preset == Preset::BsnTest {
+            // The 4-drive brain is not built in: refuse, and hold no brain.
+            return self.error(ErrorCode::Unsupported);
+        }
+        self.brain = AnyBrain::new(preset, seed);
+        None
+    }
+
+    /// The other requests: `Hello`, the queries, `Reset`.
+    #[inline(never)]
+    fn handle(&mut self, msg: &HostMsg) -> Option<usize> {
+        let reply = match *msg {
             HostMsg::Hello { protocol, schema } => Some(match check_hello(protocol, schema) {
                 Ok(()) => CoreMsg::HelloAck {
                     protocol: PROTOCOL_VERSION,
@@ -130,25 +185,8 @@ impl Server {
                 },
                 Err(mismatch) => CoreMsg::Error(mismatch.error_code()),
             }),
-            #[cfg(not(feature = "bsn-test"))]
-            HostMsg::Configure {
-                preset: Preset::BsnTest,
-                ..
-            } => {
-                // The 4-drive brain is not built in: refuse, and hold no brain.
-                self.brain = AnyBrain::Empty;
-                Some(CoreMsg::Error(ErrorCode::Unsupported))
-            }
-            HostMsg::Configure { preset, seed } => {
-                // Drop the old brain first: never two brains in RAM at once.
-                self.brain = AnyBrain::Empty;
-                self.brain = AnyBrain::new(preset, seed);
-                None
-            }
-            HostMsg::Sensors(frame) => Some(match self.brain.step(&frame) {
-                Some(out) => CoreMsg::Command(out.command, out.telemetry),
-                None => CoreMsg::Error(ErrorCode::NotConfigured),
-            }),
+            // Answered by `on_byte` itself.
+            HostMsg::Configure { .. } | HostMsg::Sensors(_) => None,
             HostMsg::Query(QueryKind::Targets) => Some(match self.brain.report() {
                 Some(targets) => {
                     let mut report = Vec::<TargetReport, MAX_REPORT>::new();
@@ -168,6 +206,7 @@ impl Server {
                 self.brain = AnyBrain::Empty;
                 None
             }
-        }
+        };
+        reply.and_then(|reply| self.encode(&reply))
     }
 }
