@@ -1,9 +1,11 @@
 //! The same brain on the firmware under QEMU and in this process: identical state digests at
 //! every robot step, for whole scenario episodes.
 //!
-//! Needs `qemu-system-arm` and the firmware image (`cargo xtask firmware`). `cargo xtask test`
-//! builds the image first and sets `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing
+//! Needs `qemu-system-arm` and the firmware images (`cargo xtask firmware`). `cargo xtask test`
+//! builds the images first and sets `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing
 //! prerequisite into a failure; a plain `cargo test` without them says so and passes.
+
+use std::path::{Path, PathBuf};
 
 use flybrain_tests::scenario;
 use host_sim::link::default_image;
@@ -14,15 +16,16 @@ fn prerequisites() -> bool {
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    let image = default_image().is_file();
+    let image = default_image().is_file() && bsn_image().is_file();
     if qemu && image {
         return true;
     }
     let why = format!(
-        "qemu-system-arm {}, firmware image {} ({})",
+        "qemu-system-arm {}, firmware images {} ({}, {})",
         if qemu { "found" } else { "missing" },
         if image { "found" } else { "missing" },
-        default_image().display()
+        default_image().display(),
+        bsn_image().display()
     );
     assert!(
         std::env::var_os("FLYBRAIN_REQUIRE_QEMU").is_none(),
@@ -32,9 +35,15 @@ fn prerequisites() -> bool {
     false
 }
 
-fn check(name: &str, seed: u64) {
+/// The image with the 4-drive brain of the BSN test as well (`cargo xtask firmware` builds it
+/// beside the default image, which has the 2-drive brain only).
+fn bsn_image() -> PathBuf {
+    default_image().with_file_name("flybrain-firmware-bsn-test")
+}
+
+fn check(name: &str, seed: u64, image: &Path) {
     let s = scenario(name);
-    let ep = run_on_firmware(&s, seed, &default_image()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let ep = run_on_firmware(&s, seed, image).unwrap_or_else(|e| panic!("{name}: {e}"));
     println!(
         "{name} seed {seed}: {} robot steps on the firmware, {} digest mismatches",
         ep.summary.robot_steps, ep.summary.metrics["firmware_digest_mismatches"]
@@ -66,8 +75,8 @@ fn mb_fb_color_rescue_and_bsn_episodes_are_bit_identical_on_the_firmware() {
     if !prerequisites() {
         return;
     }
-    check("mb", 1);
-    check("fb-color", 1);
-    check("rescue", 1);
-    check("bsn", 2);
+    check("mb", 1, &default_image());
+    check("fb-color", 1, &default_image());
+    check("rescue", 1, &default_image());
+    check("bsn", 2, &bsn_image());
 }

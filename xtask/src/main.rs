@@ -6,9 +6,14 @@
 //!   `tests: N passed, N failed` that sums every `cargo test` result.
 //! - `firmware`: build the firmware and run scenario episodes on it under QEMU
 //!   (`lm3s6965evb`), checking them against the in-process brain.
+//! - `size`: build the firmware and print its flash, static RAM and stack high-water mark
+//!   (measured in a rescue episode under QEMU) against the budgets; fails when over.
 //!
 //! Missing rustup targets are added; a missing `qemu-system-arm` is reported with the command
 //! that installs it.
+
+mod elf;
+mod size;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -24,6 +29,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("test") => test(),
         Some("firmware") => firmware(),
+        Some("size") => size(),
         Some("help") | Some("--help") | Some("-h") | None => {
             println!("{}", usage());
             Ok(())
@@ -44,7 +50,8 @@ fn usage() -> &'static str {
      \n\
      commands:\n  \
        test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU\n  \
-       firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb)"
+       firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb)\n  \
+       size       firmware flash, static RAM and stack high-water mark against the budgets"
 }
 
 fn root() -> PathBuf {
@@ -194,6 +201,8 @@ fn test() -> Result<(), String> {
             &require,
             &mut totals,
         )?;
+        // After the firmware tests: an image over its budget fails CI too.
+        size_report()?;
         ensure_targets(&CORE_TARGETS)?;
         for target in CORE_TARGETS {
             run(
@@ -234,12 +243,48 @@ fn firmware_checks() -> Result<(), String> {
     )
 }
 
+/// The release image of the default features (the rescue brain): what `host-sim --link
+/// qemu` runs.
+fn firmware_image() -> PathBuf {
+    root().join("firmware/target/thumbv7m-none-eabi/release/flybrain-firmware")
+}
+
+/// The release image with the 4-drive brain of the BSN test (feature `bsn-test`) as well,
+/// beside the default one.
+fn firmware_bsn_image() -> PathBuf {
+    firmware_image().with_file_name("flybrain-firmware-bsn-test")
+}
+
+/// Builds both images: the one with `bsn-test` first (copied aside), then the default one, so
+/// that `flybrain-firmware` is always the default build.
 fn firmware_build() -> Result<(), String> {
     ensure_targets(&[FIRMWARE_TARGET])?;
+    run(
+        "firmware: cargo build --release --features bsn-test",
+        firmware_cargo().args(["build", "--release", "--features", "bsn-test"]),
+    )?;
+    std::fs::copy(firmware_image(), firmware_bsn_image()).map_err(|e| {
+        format!(
+            "copying the bsn-test image to {}: {e}",
+            firmware_bsn_image().display()
+        )
+    })?;
     run(
         "firmware: cargo build --release",
         firmware_cargo().args(["build", "--release"]),
     )
+}
+
+fn size_report() -> Result<(), String> {
+    println!("xtask: firmware size and stack");
+    size::report(&firmware_image(), &root().join("scenarios/rescue.toml"))
+}
+
+/// Builds the images, then reports the size of the default one.
+fn size() -> Result<(), String> {
+    firmware_build()?;
+    qemu_available()?;
+    size_report()
 }
 
 fn qemu_available() -> Result<(), String> {
