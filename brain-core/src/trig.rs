@@ -193,35 +193,33 @@ fn cordic_vectoring(x: u64, y: u64) -> (i64, u64) {
     let mut x = x;
     let mut y = y as i64; // y ≤ x < 2⁶²
     let mut z: i64 = 0;
-    // The steps are unrolled so that every shift is by a constant: 3 instructions for a
-    // 64-bit shift on a Cortex-M3 instead of about 8 for a variable one.
-    macro_rules! steps {
-        ($($i:literal)*; $last:literal) => {
-            $(
-                // Both updates use the old (x, y); x >> i < 2⁶² for every i.
-                let dy = (x >> $i) as i64;
-                if y >= 0 {
-                    x += (y >> $i) as u64;
-                    y -= dy;
-                    z += ATAN_TABLE[$i];
-                } else {
-                    // y >> i < 0, so this is x + |y >> i| (the cast wraps, the sum does not).
-                    x = x.wrapping_sub((y >> $i) as u64);
-                    y += dy;
-                    z -= ATAN_TABLE[$i];
-                }
-            )*
-            // The last step: the final y is not needed.
-            if y >= 0 {
-                x += (y >> $last) as u64;
-                z += ATAN_TABLE[$last];
-            } else {
-                x = x.wrapping_sub((y >> $last) as u64);
-                z -= ATAN_TABLE[$last];
-            }
-        };
+    // A loop, not unrolled: unrolled, every shift is by a constant (3 instructions for a
+    // 64-bit shift on a Cortex-M3 instead of about 8 for a variable one), but the firmware
+    // image was 2.1 KiB larger (33,088 against 30,940 bytes), over its 32 KiB budget
+    // (docs/decisions/0006); the function is called two or three times per robot step.
+    for (i, &atan) in ATAN_TABLE.iter().enumerate().take(CORDIC_STEPS - 1) {
+        // Both updates use the old (x, y); x >> i < 2⁶² for every i.
+        let dy = (x >> i) as i64;
+        if y >= 0 {
+            x += (y >> i) as u64;
+            y -= dy;
+            z += atan;
+        } else {
+            // y >> i < 0, so this is x + |y >> i| (the cast wraps, the sum does not).
+            x = x.wrapping_sub((y >> i) as u64);
+            y += dy;
+            z -= atan;
+        }
     }
-    steps!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30; 31);
+    // The last step: the final y is not needed.
+    let last = CORDIC_STEPS - 1;
+    if y >= 0 {
+        x += (y >> last) as u64;
+        z += ATAN_TABLE[last];
+    } else {
+        x = x.wrapping_sub((y >> last) as u64);
+        z -= ATAN_TABLE[last];
+    }
     (z, x)
 }
 
@@ -328,8 +326,8 @@ fn round_sqrt_from(n: u128, estimate: u64) -> u64 {
 ///   10 · 2^(b − 62) steps for b-bit inputs (measured ≤ 19 steps over 20 million random
 ///   vectors up to the i64 limits, ~90 at worst; each step is a 128-bit add and compare).
 ///
-/// Never panics and never overflows. Cost: about 850 instructions on a Cortex-M3 (the
-/// 32 CORDIC steps are unrolled: ≈ 21 instructions each, ≈ 3.8 KB of code).
+/// Never panics and never overflows. The 32 CORDIC steps are a loop (see
+/// `cordic_vectoring`).
 pub fn atan2_hypot(x: i64, y: i64) -> (BinAngle, u64) {
     let (angle, estimate, n) = polar_estimate(x, y);
     (angle, round_sqrt_from(n, estimate))

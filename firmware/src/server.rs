@@ -22,8 +22,8 @@ use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetRepor
 use heapless::Vec;
 use hil_protocol::{
     CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameDecoder, FrameError, HostMsg, MAX_FRAME,
-    MAX_REPORT, PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason, check_hello, encode,
-    fnv1a, stop_frame,
+    MAX_REPORT, MAX_SHORT_FRAME, PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason,
+    check_hello, encode, fnv1a, stop_frame,
 };
 
 /// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
@@ -53,17 +53,20 @@ enum AnyBrain {
 
 impl AnyBrain {
     fn new(preset: Preset, seed: u64) -> Self {
-        let two = |cfg: BrainConfig<2>| AnyBrain::Two(Brain::new(&cfg, seed));
-        match preset {
-            Preset::Olfactory => two(BrainConfig::olfactory()),
-            Preset::Visual => two(BrainConfig::visual()),
-            Preset::Ellipsoid => two(BrainConfig::ellipsoid()),
-            Preset::Rescue => two(BrainConfig::rescue()),
+        // One call of `Brain::<Fixed, 2>::new` for the four 2-drive presets.
+        let cfg = match preset {
+            Preset::Olfactory => BrainConfig::olfactory(),
+            Preset::Visual => BrainConfig::visual(),
+            Preset::Ellipsoid => BrainConfig::ellipsoid(),
+            Preset::Rescue => BrainConfig::rescue(),
             #[cfg(feature = "bsn-test")]
-            Preset::BsnTest => AnyBrain::Four(Brain::new(&BrainConfig::<4>::bsn_test(), seed)),
+            Preset::BsnTest => {
+                return AnyBrain::Four(Brain::new(&BrainConfig::<4>::bsn_test(), seed));
+            }
             #[cfg(not(feature = "bsn-test"))]
-            Preset::BsnTest => AnyBrain::Empty,
-        }
+            Preset::BsnTest => return AnyBrain::Empty,
+        };
+        AnyBrain::Two(Brain::new(&cfg, seed))
     }
 
     fn step(&mut self, frame: &SensorFrame) -> Option<StepOutput> {
@@ -107,20 +110,29 @@ enum Watch {
     Stopped,
 }
 
-/// The server state: the frame decoder, the reply buffer, the brain (if configured) and the
-/// fail-safe's watch.
+/// The server state: the frame decoder, the reply buffers, the brain (if configured) and
+/// the fail-safe's watch.
 pub struct Server {
     decoder: FrameDecoder,
-    /// Every reply but `Command`.
-    tx: [u8; MAX_FRAME],
-    /// The last `Command` frame, kept to answer a repeated `Sensors` frame.
+    /// The last `Command` frame (`command_len` bytes), kept to answer a repeated `Sensors`.
     command: [u8; MAX_FRAME],
     /// Length of the frame in `command`; 0: none since `Configure`.
     command_len: usize,
     /// The `seq` of the `Sensors` frame that `command` answers.
     command_seq: u32,
+    /// Every other reply (hil-protocol bounds them by `MAX_SHORT_FRAME`).
+    short: [u8; MAX_SHORT_FRAME],
     brain: AnyBrain,
     watch: Watch,
+}
+
+/// Which buffer holds a reply, and its length.
+#[derive(Clone, Copy)]
+enum Reply {
+    /// `command[..n]`.
+    Command(usize),
+    /// `short[..n]`.
+    Short(usize),
 }
 
 impl Server {
@@ -128,10 +140,10 @@ impl Server {
     pub const fn new() -> Self {
         Server {
             decoder: FrameDecoder::new(),
-            tx: [0; MAX_FRAME],
             command: [0; MAX_FRAME],
             command_len: 0,
             command_seq: 0,
+            short: [0; MAX_SHORT_FRAME],
             brain: AnyBrain::Empty,
             watch: Watch::Off,
         }
@@ -162,54 +174,84 @@ impl Server {
     /// Feeds one received byte; when it completes a frame that needs an answer, hands the
     /// encoded reply frame (delimiter included) to `send`.
     pub fn on_byte(&mut self, byte: u8, send: impl FnOnce(&[u8])) {
-        let Some(decoded) = self.decoder.push::<HostMsg>(byte) else {
-            return;
-        };
-        let reply = match decoded {
-            Ok(HostMsg::Sensors(frame)) => {
-                self.sensors(&frame, send);
-                return;
-            }
-            Ok(msg) => self.handle(msg),
-            Err(e) => {
-                let n = self.decoder.stats();
-                warn!(
-                    "bad frame ({=str}): {=u32} dropped so far (cobs {=u32}, crc {=u32}, \
-                     oversize {=u32}, payload {=u32}), {=u32} good",
-                    frame_error_name(e),
-                    n.errors(),
-                    n.bad_cobs,
-                    n.bad_crc,
-                    n.oversize,
-                    n.bad_payload,
-                    n.frames_ok
-                );
-                Some(CoreMsg::Error(ErrorCode::BadFrame))
+        // Matched by reference: no second copy of the message on this frame.
+        let decoded = self.decode(byte);
+        let reply = match &decoded {
+            None => return,
+            Some(Ok(HostMsg::Sensors(frame))) => self.sensors(frame),
+            Some(Ok(HostMsg::Configure { preset, seed })) => self.configure(*preset, *seed),
+            Some(Ok(msg)) => self.handle(msg),
+            Some(Err(e)) => {
+                self.log_bad_frame(*e);
+                self.error(ErrorCode::BadFrame)
             }
         };
-        if let Some(reply) = reply {
-            // Every CoreMsg fits MAX_FRAME (hil-protocol checks it), so this cannot fail;
-            // if it did, sending nothing makes the host time out rather than read garbage.
-            if let Ok(frame) = encode(&reply, &mut self.tx) {
-                send(frame);
-            }
+        let frame = match reply {
+            Some(Reply::Command(n)) => self.command.get(..n),
+            Some(Reply::Short(n)) => self.short.get(..n),
+            None => None,
+        };
+        if let Some(frame) = frame {
+            send(frame);
         }
     }
 
-    /// One robot step, or the last step's answer again if `frame` repeats its `seq`.
-    fn sensors(&mut self, frame: &SensorFrame, send: impl FnOnce(&[u8])) {
+    // Decoding, the robot step, the configuration and the other requests each have a stack
+    // frame of their own (`inline(never)`): inlined into `on_byte`, their large temporaries
+    // (the decoded frame, the step's telemetry, the new brain, a `CoreMsg`) would all be on
+    // the stack at once, for every message. docs/decisions/0006-firmware-size.md.
+
+    /// The decoder's next message, if `byte` completes a frame.
+    #[inline(never)]
+    fn decode(&mut self, byte: u8) -> Option<Result<HostMsg, FrameError>> {
+        self.decoder.push::<HostMsg>(byte)
+    }
+
+    #[inline(never)]
+    fn log_bad_frame(&self, e: FrameError) {
+        let n = self.decoder.stats();
+        warn!(
+            "bad frame ({=str}): {=u32} dropped so far (cobs {=u32}, crc {=u32}, \
+             oversize {=u32}, payload {=u32}), {=u32} good",
+            frame_error_name(e),
+            n.errors(),
+            n.bad_cobs,
+            n.bad_crc,
+            n.oversize,
+            n.bad_payload,
+            n.frames_ok
+        );
+    }
+
+    /// Encodes a reply other than `Command` into the short buffer.
+    ///
+    /// hil-protocol checks that every such `CoreMsg` fits `MAX_SHORT_FRAME`, so this cannot
+    /// fail; if it did, sending nothing makes the host time out rather than read garbage.
+    #[inline(never)]
+    fn encode_short(&mut self, reply: &CoreMsg) -> Option<Reply> {
+        encode(reply, &mut self.short)
+            .ok()
+            .map(|frame| Reply::Short(frame.len()))
+    }
+
+    /// Encodes `Error(code)`. A [`CoreMsg`] is as large as its largest variant (the step's
+    /// telemetry), so even an error is built out of line.
+    #[inline(never)]
+    fn error(&mut self, code: ErrorCode) -> Option<Reply> {
+        self.encode_short(&CoreMsg::Error(code))
+    }
+
+    /// `Sensors` → `Command` (the kept one again if `frame` repeats the last `seq`), or
+    /// `Error(NotConfigured)`.
+    #[inline(never)]
+    fn sensors(&mut self, frame: &SensorFrame) -> Option<Reply> {
         if self.command_len > 0 && frame.seq == self.command_seq {
-            if let Some(again) = self.command.get(..self.command_len) {
-                self.watch = Watch::Fed;
-                send(again);
-            }
-            return;
+            // A host that lost the answer, or a frame the line duplicated: no second step.
+            self.watch = Watch::Fed;
+            return Some(Reply::Command(self.command_len));
         }
         let Some(out) = self.brain.step(frame) else {
-            if let Ok(f) = encode(&CoreMsg::Error(ErrorCode::NotConfigured), &mut self.tx) {
-                send(f);
-            }
-            return;
+            return self.error(ErrorCode::NotConfigured);
         };
         if self.watch == Watch::Stopped {
             info!(
@@ -218,15 +260,13 @@ impl Server {
             );
         }
         self.watch = Watch::Fed;
-        // Fits MAX_FRAME (hil-protocol checks it); on failure the host times out.
-        if let Ok(f) = encode(
-            &CoreMsg::Command(out.command, out.telemetry),
-            &mut self.command,
-        ) {
-            self.command_len = f.len();
-            self.command_seq = frame.seq;
-            send(f);
-        }
+        // Fits MAX_FRAME (hil-protocol checks it); on failure the host times out and asks
+        // again, and the step is not repeated only if it was kept.
+        let reply = CoreMsg::Command(out.command, out.telemetry);
+        let len = encode(&reply, &mut self.command).ok()?.len();
+        self.command_len = len;
+        self.command_seq = frame.seq;
+        Some(Reply::Command(len))
     }
 
     /// No brain, no kept answer, no fail-safe watch.
@@ -234,6 +274,28 @@ impl Server {
         self.brain = AnyBrain::Empty;
         self.command_len = 0;
         self.watch = Watch::Off;
+    }
+
+    /// `Configure`: the brain is rebuilt; no answer (`Error(Unsupported)` for the 4-drive
+    /// brain when it is not built in).
+    #[inline(never)]
+    fn configure(&mut self, preset: Preset, seed: u64) -> Option<Reply> {
+        // Drop the old brain first: never two brains in RAM at once. The watch is armed by
+        // the first Sensors of the new brain.
+        self.forget_brain();
+        #[cfg(not(feature = "bsn-test"))]
+        if preset == Preset::BsnTest {
+            warn!("configure: preset BsnTest is not built in (feature bsn-test)");
+            // The 4-drive brain is not built in: refuse, and hold no brain.
+            return self.error(ErrorCode::Unsupported);
+        }
+        self.brain = AnyBrain::new(preset, seed);
+        info!(
+            "configure: preset {=str}, seed {=u64}",
+            preset_name(preset),
+            seed
+        );
+        None
     }
 
     fn hello_ack(&self) -> CoreMsg {
@@ -247,8 +309,10 @@ impl Server {
         }
     }
 
-    fn handle(&mut self, msg: HostMsg) -> Option<CoreMsg> {
-        match msg {
+    /// The other requests: `Hello`, the queries, `Reset`.
+    #[inline(never)]
+    fn handle(&mut self, msg: &HostMsg) -> Option<Reply> {
+        let reply = match *msg {
             HostMsg::Hello { protocol, schema } => Some(match check_hello(protocol, schema) {
                 Ok(()) => {
                     info!(
@@ -266,31 +330,8 @@ impl Server {
                     CoreMsg::Error(mismatch.error_code())
                 }
             }),
-
-            #[cfg(not(feature = "bsn-test"))]
-            HostMsg::Configure {
-                preset: Preset::BsnTest,
-                ..
-            } => {
-                warn!("configure: preset BsnTest is not built in (feature bsn-test)");
-                // The 4-drive brain is not built in: refuse, and hold no brain.
-                self.forget_brain();
-                Some(CoreMsg::Error(ErrorCode::Unsupported))
-            }
-            HostMsg::Configure { preset, seed } => {
-                // Drop the old brain first: never two brains in RAM at once. The watch is
-                // armed by the first Sensors of the new brain.
-                self.forget_brain();
-                self.brain = AnyBrain::new(preset, seed);
-                info!(
-                    "configure: preset {=str}, seed {=u64}",
-                    preset_name(preset),
-                    seed
-                );
-                None
-            }
-            // Answered by `sensors`.
-            HostMsg::Sensors(_) => None,
+            // Answered by `on_byte` itself.
+            HostMsg::Configure { .. } | HostMsg::Sensors(_) => None,
             HostMsg::Query(QueryKind::Targets) => Some(match self.brain.report() {
                 Some(targets) => {
                     let mut report = Vec::<TargetReport, MAX_REPORT>::new();
@@ -311,7 +352,8 @@ impl Server {
                 self.forget_brain();
                 None
             }
-        }
+        };
+        reply.and_then(|reply| self.encode_short(&reply))
     }
 }
 

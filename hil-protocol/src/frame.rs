@@ -90,16 +90,24 @@ pub const MAX_HOST_PAYLOAD: usize = TAG
         max(MAX_SENSOR_FRAME, TAG), // Sensors, Query (Reset: nothing)
     );
 
+/// The largest body (after the variant index) of a [`CoreMsg`](crate::CoreMsg) other than
+/// `Command`: `HelloAck`; `Report`; `Digest`, `Error`, `Stop`.
+const SHORT_CORE_BODY: usize = max(
+    U16 + U64 + U32 + U16 + U8 + U16,
+    max(TAG + MAX_REPORT * TARGET_REPORT, max(U64, TAG)),
+);
+
 /// The largest postcard encoding of a [`CoreMsg`](crate::CoreMsg) (a `Command` with a full
 /// telemetry).
-pub const MAX_CORE_PAYLOAD: usize = TAG
-    + max(
-        max(
-            U16 + U64 + U32 + U16 + U8 + U16,
-            MOTOR_COMMAND + MAX_TELEMETRY,
-        ),
-        max(TAG + MAX_REPORT * TARGET_REPORT, max(U64, TAG)), // Report; Digest, Error, Stop
-    );
+pub const MAX_CORE_PAYLOAD: usize = TAG + max(MOTOR_COMMAND + MAX_TELEMETRY, SHORT_CORE_BODY);
+
+/// The largest postcard encoding of a [`CoreMsg`](crate::CoreMsg) other than `Command`.
+pub const MAX_SHORT_CORE_PAYLOAD: usize = TAG + SHORT_CORE_BODY;
+
+/// The longest frame of a [`CoreMsg`](crate::CoreMsg) other than `Command`, delimiter
+/// included: a core can encode those into a buffer this small and keep its last `Command`
+/// frame in another.
+pub const MAX_SHORT_FRAME: usize = cobs_max_len(MAX_SHORT_CORE_PAYLOAD + CRC_LEN) + 1;
 
 /// The largest postcard encoding of any message, either direction.
 pub const MAX_PAYLOAD: usize = max(MAX_HOST_PAYLOAD, MAX_CORE_PAYLOAD);

@@ -44,7 +44,8 @@ pub use decoder::{Decoder, DecoderStats, FrameDecoder, FrameError};
 pub use failsafe::{FAILSAFE_TIMEOUT_MS, STOP_FRAME_LEN, stop_frame};
 pub use frame::{
     CRC, CRC_LEN, DELIMITER, EncodeError, MAX_CORE_PAYLOAD, MAX_DECODED, MAX_FRAME,
-    MAX_HOST_PAYLOAD, MAX_PAYLOAD, MAX_SENSOR_FRAME, MAX_TELEMETRY, cobs_max_len, encode,
+    MAX_HOST_PAYLOAD, MAX_PAYLOAD, MAX_SENSOR_FRAME, MAX_SHORT_CORE_PAYLOAD, MAX_SHORT_FRAME,
+    MAX_TELEMETRY, cobs_max_len, encode,
 };
 pub use handshake::{
     LAYOUT, Mismatch, PROTOCOL_VERSION, SCHEMA, Version, check_hello, check_hello_ack, fnv1a,

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use hil_protocol::{
     CRC_LEN, CoreMsg, HostMsg, MAX_CORE_PAYLOAD, MAX_DECODED, MAX_FRAME, MAX_HOST_PAYLOAD,
-    MAX_PAYLOAD, cobs_max_len,
+    MAX_PAYLOAD, MAX_SHORT_CORE_PAYLOAD, MAX_SHORT_FRAME, cobs_max_len,
 };
 
 fn payload_len<M: serde::Serialize>(msg: &M) -> usize {
@@ -45,7 +45,38 @@ fn no_message_exceeds_the_bounds() {
     for (name, msg) in core_samples() {
         assert!(payload_len(&msg) <= MAX_CORE_PAYLOAD, "{name}");
         assert!(frame_of(&msg).len() <= MAX_FRAME, "{name}");
+        if !matches!(msg, CoreMsg::Command(..)) {
+            assert!(payload_len(&msg) <= MAX_SHORT_CORE_PAYLOAD, "{name}");
+            assert!(frame_of(&msg).len() <= MAX_SHORT_FRAME, "{name}");
+        }
     }
+}
+
+#[test]
+fn the_short_bound_is_the_largest_report_or_hello_ack() {
+    use brain_core::TargetReport;
+    let report = CoreMsg::Report(
+        (0..hil_protocol::MAX_REPORT)
+            .map(|_| TargetReport {
+                template: u8::MAX,
+                x_mm: i32::MIN,
+                y_mm: i32::MIN,
+            })
+            .collect(),
+    );
+    let ack = CoreMsg::HelloAck {
+        protocol: u16::MAX,
+        schema: u64::MAX,
+        build_id: u32::MAX,
+        max_frame: u16::MAX,
+        max_detections: u8::MAX,
+        failsafe_ms: u16::MAX,
+    };
+    let largest = payload_len(&report).max(payload_len(&ack));
+    assert_eq!(largest, MAX_SHORT_CORE_PAYLOAD);
+    assert!(frame_of(&report).len() <= MAX_SHORT_FRAME);
+    assert!(frame_of(&ack).len() <= MAX_SHORT_FRAME);
+    println!("MAX_SHORT_FRAME {MAX_SHORT_FRAME}");
 }
 
 #[test]

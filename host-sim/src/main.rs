@@ -239,7 +239,8 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                         LinkSpec::Qemu(image) => {
                             std::fs::create_dir_all(&out)?;
                             let raw = out.join("firmware.defmt");
-                            firmware_log = Some((image.clone(), raw.clone()));
+                            let image = host_sim::link::image_for(image, host_sim::sim::preset(&s));
+                            firmware_log = Some((image, raw.clone()));
                             Some(raw)
                         }
                         _ => None,

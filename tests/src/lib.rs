@@ -22,20 +22,21 @@ pub fn scenario(name: &str) -> Scenario {
 /// and passes, unless `FLYBRAIN_REQUIRE_QEMU` is set (`cargo xtask test` sets it after
 /// building the image), which turns a missing prerequisite into a failure.
 pub fn firmware_prerequisites() -> bool {
-    let image = host_sim::link::default_image();
+    let (image, bsn) = (host_sim::link::default_image(), host_sim::link::bsn_image());
     let qemu = std::process::Command::new("qemu-system-arm")
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    let found = image.is_file();
+    let found = image.is_file() && bsn.is_file();
     if qemu && found {
         return true;
     }
     let why = format!(
-        "qemu-system-arm {}, firmware image {} ({})",
+        "qemu-system-arm {}, firmware images {} ({}, {})",
         if qemu { "found" } else { "missing" },
         if found { "found" } else { "missing" },
-        image.display()
+        image.display(),
+        bsn.display()
     );
     assert!(
         std::env::var_os("FLYBRAIN_REQUIRE_QEMU").is_none(),

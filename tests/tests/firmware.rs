@@ -1,10 +1,11 @@
 //! The same brain on the firmware under QEMU and in this process: identical state digests at
 //! every robot step, for whole scenario episodes.
 //!
-//! Needs `qemu-system-arm` and the firmware image (`cargo xtask firmware`). `cargo xtask test`
-//! builds the image first and sets `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing
+//! Needs `qemu-system-arm` and the firmware images (`cargo xtask firmware`). `cargo xtask test`
+//! builds the images first and sets `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing
 //! prerequisite into a failure; a plain `cargo test` without them says so and passes.
 
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use brain_core::io::SONARS;
@@ -14,12 +15,12 @@ use hil_protocol::{
     CoreMsg, FAILSAFE_TIMEOUT_MS, MAX_FRAME, Preset, StopReason, encode, stop_frame,
 };
 use host_sim::firmware_log::{FirmwareLog, decode_files};
-use host_sim::link::{Link, QemuLink, default_image};
+use host_sim::link::{Link, QemuLink, bsn_image, default_image};
 use host_sim::sim::{run_on_firmware, run_on_firmware_logged};
 
-fn check(name: &str, seed: u64) {
+fn check(name: &str, seed: u64, image: &Path) {
     let s = scenario(name);
-    let ep = run_on_firmware(&s, seed, &default_image()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let ep = run_on_firmware(&s, seed, image).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert_eq!(
         ep.summary.metrics.get("firmware_stops"),
         Some(&0.0),
@@ -33,10 +34,10 @@ fn mb_fb_color_rescue_and_bsn_episodes_are_bit_identical_on_the_firmware() {
     if !firmware_prerequisites() {
         return;
     }
-    check("mb", 1);
-    check("fb-color", 1);
-    check("rescue", 1);
-    check("bsn", 2);
+    check("mb", 1, &default_image());
+    check("fb-color", 1, &default_image());
+    check("rescue", 1, &default_image());
+    check("bsn", 2, &bsn_image());
 }
 
 /// A plain sensor frame: nothing in view, a full battery, the sonar clear.
@@ -136,7 +137,7 @@ fn the_firmware_stops_once_when_the_sensors_stop_and_the_episode_goes_on() {
 
     // The firmware logged each stop and each resumption.
     drop(link);
-    let log = read_log(&raw);
+    let log = read_log(&raw, &default_image());
     let count = |text: &str| log.lines.iter().filter(|l| l.contains(text)).count();
     assert_eq!(count("WARN fail-safe: no sensors for 50"), 2, "{log:#?}");
     assert_eq!(count("INFO fail-safe: sensors again"), 2, "{log:#?}");
@@ -152,8 +153,8 @@ fn scratch_dir(name: &str) -> std::path::PathBuf {
 }
 
 /// The decoded firmware log: every frame whole.
-fn read_log(raw: &std::path::Path) -> FirmwareLog {
-    let log = decode_files(&default_image(), raw).expect("the firmware log decodes");
+fn read_log(raw: &Path, image: &Path) -> FirmwareLog {
+    let log = decode_files(image, raw).expect("the firmware log decodes");
     assert_eq!((log.malformed, log.trailing_bytes), (0, 0), "{log:#?}");
     log
 }
@@ -165,13 +166,13 @@ fn the_firmware_log_of_a_short_episode_decodes_with_boot_and_configure() {
     }
     let dir = scratch_dir("log");
     let raw = dir.join("firmware.defmt");
-    let ep = run_on_firmware_logged(&scenario("bsn"), 2, &default_image(), Some(&raw))
+    let ep = run_on_firmware_logged(&scenario("bsn"), 2, &bsn_image(), Some(&raw))
         .expect("the bsn episode on the firmware");
     assert_eq!(
         ep.summary.outcomes.get("firmware_bit_identical"),
         Some(&true)
     );
-    let log = read_log(&raw);
+    let log = read_log(&raw, &bsn_image());
     for line in &log.lines {
         println!("firmware log: {line}");
     }

@@ -38,7 +38,7 @@ use hil_protocol::{
 use serde::Serialize;
 
 pub use fault::{FaultConfig, FaultCounts, FaultKind, FaultyTransport};
-pub use qemu::{QemuLink, default_image};
+pub use qemu::{QemuLink, bsn_image, default_image};
 
 /// What can go wrong on a link, named, each with what to do about it.
 #[derive(Debug, thiserror::Error)]
@@ -558,17 +558,30 @@ impl LinkSpec {
     ) -> Result<Option<Box<dyn Link>>, LinkError> {
         Ok(match self {
             LinkSpec::InProcess => None,
-            LinkSpec::Qemu(image) => Some(Box::new(QemuLink::start_logged(
-                image,
-                preset,
-                seed,
-                firmware_log,
-            )?)),
+            LinkSpec::Qemu(image) => {
+                let image = image_for(image, preset);
+                Some(Box::new(QemuLink::start_logged(
+                    &image,
+                    preset,
+                    seed,
+                    firmware_log,
+                )?))
+            }
             LinkSpec::Tcp(addr) => Some(Box::new(open_tcp(addr, preset, seed)?)),
             LinkSpec::Serial { path, baud } => {
                 Some(Box::new(open_serial(path, *baud, preset, seed)?))
             }
         })
+    }
+}
+
+/// The image a `qemu` link runs for `preset`: `image`, except that the default image (no
+/// 4-drive brain) gives way to [`bsn_image`] for the BSN test.
+pub fn image_for(image: &std::path::Path, preset: Preset) -> PathBuf {
+    if preset == Preset::BsnTest && image == default_image() {
+        bsn_image()
+    } else {
+        image.to_path_buf()
     }
 }
 

@@ -22,6 +22,13 @@ pub fn default_image() -> PathBuf {
         .join("../firmware/target/thumbv7m-none-eabi/release/flybrain-firmware")
 }
 
+/// The image with the 4-drive brain of the BSN test as well (feature `bsn-test`), which
+/// `cargo xtask firmware` builds beside [`default_image`] (the 2-drive brain only, to stay in
+/// the flash budget).
+pub fn bsn_image() -> PathBuf {
+    default_image().with_file_name("flybrain-firmware-bsn-test")
+}
+
 /// How long QEMU may take to open its UART socket.
 const BOOT_TIMEOUT: Duration = Duration::from_secs(10);
 
