@@ -187,7 +187,7 @@ fn draw_bars<DB: DrawingBackend>(root: &Area<DB>, bars: &Bars) -> DResult<DB> {
     // Rows from the top: row i is centred at n - 0.5 - i.
     let y_keys: Vec<f64> = (0..n).map(|i| n as f64 - 0.5 - i as f64).collect();
     macro_rules! chart_body {
-        ($chart:ident, $x0:expr) => {{
+        ($chart:ident, $x0:expr, $inside:ident) => {{
             $chart
                 .configure_mesh()
                 .x_desc(bars.x_label.as_str())
@@ -206,11 +206,20 @@ fn draw_bars<DB: DrawingBackend>(root: &Area<DB>, bars: &Bars) -> DResult<DB> {
                     [($x0, yc - 0.32), (*v, yc + 0.32)],
                     color(i).filled(),
                 )))?;
-                $chart.draw_series(std::iter::once(Text::new(
-                    format!("  {text}"),
-                    (*v, yc),
-                    anchored(txt(17).color(&C_INK), HPos::Left, VPos::Center),
-                )))?;
+                // The value beside the bar, or inside its end when the bar is long.
+                if $inside(*v) {
+                    $chart.draw_series(std::iter::once(Text::new(
+                        format!("{text}  "),
+                        (*v, yc),
+                        anchored(txt(17).color(&WHITE), HPos::Right, VPos::Center),
+                    )))?;
+                } else {
+                    $chart.draw_series(std::iter::once(Text::new(
+                        format!("  {text}"),
+                        (*v, yc),
+                        anchored(txt(17).color(&C_INK), HPos::Left, VPos::Center),
+                    )))?;
+                }
             }
             if let Some((x, label)) = &bars.limit {
                 $chart.draw_series(std::iter::once(DashedPathElement::new(
@@ -235,16 +244,20 @@ fn draw_bars<DB: DrawingBackend>(root: &Area<DB>, bars: &Bars) -> DResult<DB> {
         .margin_right(40)
         .x_label_area_size(X_AXIS_H)
         .y_label_area_size(BAR_NAME_W);
+    // A bar reaching past 55 % of the axis carries its text inside.
+    const INSIDE_FROM: f64 = 0.55;
     if bars.log {
         // Whole decades around the data, with room for the value text at the longest bar.
         let x0 = 10f64.powf(lo.log10().floor());
         let x1 = 10f64.powf((hi * 20.0).log10().ceil());
+        let inside = |v: f64| (v / x0).log10() / (x1 / x0).log10() > INSIDE_FROM;
         let mut chart = builder.build_cartesian_2d((x0..x1).log_scale(), y_range)?;
-        chart_body!(chart, x0);
+        chart_body!(chart, x0, inside);
     } else {
         let x1 = hi * 1.3;
+        let inside = |v: f64| v / x1 > INSIDE_FROM;
         let mut chart = builder.build_cartesian_2d(0.0..x1, y_range)?;
-        chart_body!(chart, 0.0);
+        chart_body!(chart, 0.0, inside);
     }
     Ok(())
 }

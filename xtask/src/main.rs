@@ -288,7 +288,11 @@ fn firmware_build() -> Result<(), String> {
 
 fn size_report() -> Result<(), String> {
     println!("xtask: firmware size and stack");
-    size::report(&firmware_image(), &root().join("scenarios/rescue.toml"))
+    size::report(
+        &firmware_image(),
+        &root().join("scenarios/rescue.toml"),
+        &root().join("runs/firmware-size"),
+    )
 }
 
 /// Builds the images, then reports the size of the default one.

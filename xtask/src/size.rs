@@ -399,11 +399,55 @@ fn bytes(n: u32) -> String {
     out
 }
 
-/// Prints the report; `Err` when a budget or a check fails.
-pub fn report(image: &Path, scenario: &Path) -> Result<(), String> {
+/// Draws flash and RAM against their budgets into `out_dir` (`size.svg`, `size.png`).
+fn figure(st: &StaticSize, stack: &StackUse, out_dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let total = st.static_ram + stack.high_water;
+    let pct = |v: u32, budget: u32| 100.0 * f64::from(v) / f64::from(budget);
+    let bars = host_sim::figures::Bars {
+        title: "Firmware size against its budgets (rescue image, Cortex-M3)".into(),
+        subtitle: format!(
+            "cargo xtask size: flash from the ELF; RAM = static + stack high-water mark of a rescue episode (seed {}, {} robot steps) under QEMU",
+            stack.seed, stack.robot_steps
+        ),
+        x_label: "percent of the budget".into(),
+        rows: vec![
+            (
+                "flash".into(),
+                pct(st.flash, FLASH_BUDGET),
+                format!("{} of {} B", bytes(st.flash), bytes(FLASH_BUDGET)),
+            ),
+            (
+                "RAM".into(),
+                pct(total, RAM_BUDGET),
+                format!(
+                    "{} of {} B ({} static + {} stack)",
+                    bytes(total),
+                    bytes(RAM_BUDGET),
+                    bytes(st.static_ram),
+                    bytes(stack.high_water)
+                ),
+            ),
+        ],
+        log: false,
+        limit: Some((100.0, "budget".into())),
+    };
+    host_sim::figures::write_bars(&bars, out_dir, "size").map_err(|e| e.to_string())
+}
+
+/// Prints the report and draws it into `out_dir`; `Err` when a budget or a check fails.
+pub fn report(image: &Path, scenario: &Path, out_dir: &Path) -> Result<(), String> {
     let st = static_size(image)?;
     let stack = stack_high_water(image, scenario, st.stack_region)?;
     let total = st.static_ram + stack.high_water;
+    let files = figure(&st, &stack, out_dir)?;
+    println!(
+        "size: figure {}",
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     let verdict = |ok: bool| if ok { "ok" } else { "OVER BUDGET" };
     let flash_ok = st.flash <= FLASH_BUDGET;
     let ram_ok = total <= RAM_BUDGET;
