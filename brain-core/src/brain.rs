@@ -28,7 +28,7 @@ use crate::io::{
 use crate::mb::{APPROACH, ESCAPE, MbConfig, MbInput, MbOutput, MushroomBody, Reaction};
 use crate::noise::NoiseSource;
 use crate::objects;
-use crate::observer::Observer;
+use crate::observer::{Observer, Phase};
 use crate::pb::{PbConfig, PbOutput, ProtocerebralBridge};
 use crate::scalar::Scalar;
 
@@ -275,7 +275,8 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
         self.step_observed(frame, &mut ())
     }
 
-    /// One robot step; `observer` sees every network step of the MB and the BSN.
+    /// One robot step; `observer` sees every network step of the MB and the BSN, and the
+    /// start of each part of the step ([`Phase`]).
     pub fn step_observed(
         &mut self,
         frame: &SensorFrame,
@@ -284,10 +285,12 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
         self.robot_step = self.robot_step.wrapping_add(1);
 
         // 1. Path integration.
+        observer.phase(Phase::Eb);
         let r_before = self.eb.r();
         self.eb.update(&frame.odometry);
 
         // 2. Drives and the evaluation of the last robot step's behavior.
+        observer.phase(Phase::Evaluation);
         let drives = self.drives(frame);
         let verdict = match self.last_selected.and_then(|j| self.behaviors.get(j)) {
             Some(BehaviorKind::Homing) => {
@@ -308,6 +311,7 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             .set_bias(self.eval.bias(self.last_selected, verdict));
 
         // 3. The two spiking networks.
+        observer.phase(Phase::Mb);
         let mb_out = self.mb.robot_step(
             &MbInput {
                 odor: frame.odor.map(|l| l.to_scalar()),
@@ -316,9 +320,11 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             },
             observer,
         );
+        observer.phase(Phase::Bsn);
         let bsn_out = self.bsn.robot_step(&drives, observer);
 
         // 4. Vision: the bridge, then the fan-shaped body on what is in range.
+        observer.phase(Phase::Fb);
         let pb = self.pb.sense(frame);
         let mut in_view: Vec<VisualFeatures, MAX_DETECTIONS> = Vec::new();
         let mut nearest_in_view = None;
@@ -335,13 +341,16 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
             .observe(&in_view, nearest_in_view, frame.punishment.0);
 
         // 5. Behavior.
+        observer.phase(Phase::Behavior);
         let command = self.decide(frame, &pb, &mb_out, bsn_out.winner);
         self.last_odor = frame.odor.iter().map(|l| l.0).max().unwrap_or(0);
         self.last_drives = drives;
         self.last_selected = bsn_out.winner;
 
         // 6. Telemetry.
+        observer.phase(Phase::Telemetry);
         let telemetry = self.telemetry(frame, &mb_out, &bsn_out.wta_spikes, &drives, &pb);
+        observer.phase(Phase::Done);
         StepOutput { command, telemetry }
     }
 

@@ -66,7 +66,7 @@ pub use io::{
 };
 pub use mb::{LtpGate, MbConfig, MbInput, MbNeuron, MbOutput, MushroomBody, Reaction};
 pub use neuron::{Izhikevich, NeuronConfig, NeuronParams};
-pub use observer::Observer;
+pub use observer::{Observer, Phase};
 pub use pb::{PbConfig, ProtocerebralBridge};
 pub use scalar::{Fixed, Scalar};
 pub use stdp::StdpConfig;

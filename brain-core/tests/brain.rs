@@ -438,3 +438,30 @@ fn telemetry_reports_the_state() {
     );
     assert_eq!(t.digest, brain.digest());
 }
+
+/// Records the parts of a robot step as the observer sees them.
+#[derive(Default)]
+struct Phases(Vec<brain_core::Phase>);
+
+impl<S: Scalar> brain_core::Observer<S> for Phases {
+    fn phase(&mut self, p: brain_core::Phase) {
+        self.0.push(p);
+    }
+}
+
+#[test]
+fn an_observer_sees_every_part_of_a_robot_step_in_order_and_changes_nothing() {
+    use brain_core::Phase;
+    let frames = scripted_frames(50);
+    let mut plain = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), 7);
+    let mut observed = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), 7);
+    for f in &frames {
+        let mut phases = Phases::default();
+        let a = plain.step(f);
+        let b = observed.step_observed(f, &mut phases);
+        assert_eq!(a, b);
+        let mut expected = Phase::PARTS.to_vec();
+        expected.push(Phase::Done);
+        assert_eq!(phases.0, expected);
+    }
+}
