@@ -19,6 +19,8 @@ mod log;
 // The self-check does not use the UART.
 #[cfg_attr(feature = "selfcheck", allow(dead_code, unused_imports))]
 mod board;
+#[cfg(all(feature = "cycles", not(feature = "selfcheck")))]
+mod cycles;
 #[cfg(not(feature = "selfcheck"))]
 mod server;
 
@@ -95,6 +97,8 @@ fn main() -> ! {
         hil_protocol::PROTOCOL_VERSION,
         server::BUILD_ID
     );
+    #[cfg(feature = "cycles")]
+    cycles::calibrate();
     loop {
         if let Some(byte) = board::read_byte() {
             SERVER.on_byte(byte, board::write_all);

@@ -17,8 +17,10 @@
 //! frame again, and a frame duplicated on the line costs one spare answer, never a second
 //! robot step (the host drops answers whose telemetry `seq` is not the one it asked for).
 
+#[cfg(feature = "cycles")]
+use brain_core::Observer;
 use brain_core::io::MAX_DETECTIONS;
-use brain_core::{Brain, BrainConfig, Fixed, SensorFrame, StepOutput, TargetReport};
+use brain_core::{Brain, BrainConfig, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
     CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameDecoder, FrameError, HostMsg, MAX_FRAME,
@@ -29,6 +31,20 @@ use hil_protocol::{
 /// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
 /// bits.
 pub const BUILD_ID: u32 = fnv1a(env!("CARGO_PKG_VERSION").as_bytes()) as u32;
+
+/// The brain's arithmetic: `Fixed` (16.16, the product); `f64` or `f32` in software floating
+/// point with the features `scalar-f64` / `scalar-f32` (for `cargo xtask perf`).
+#[cfg(not(any(feature = "scalar-f64", feature = "scalar-f32")))]
+pub type Scalar = brain_core::Fixed;
+/// The brain's arithmetic (feature `scalar-f64`).
+#[cfg(feature = "scalar-f64")]
+pub type Scalar = f64;
+/// The brain's arithmetic (feature `scalar-f32`).
+#[cfg(feature = "scalar-f32")]
+pub type Scalar = f32;
+
+#[cfg(all(feature = "scalar-f64", feature = "scalar-f32"))]
+compile_error!("the features scalar-f64 and scalar-f32 exclude each other");
 
 const _: () = assert!(MAX_FRAME <= u16::MAX as usize);
 const _: () = assert!(MAX_DETECTIONS <= u8::MAX as usize);
@@ -45,10 +61,10 @@ enum AnyBrain {
     /// No brain: before `Configure`, after `Reset`.
     Empty,
     /// `BrainConfig<2>`: olfactory, visual, ellipsoid, rescue.
-    Two(Brain<Fixed, 2>),
+    Two(Brain<Scalar, 2>),
     /// `BrainConfig<4>`: the BSN test (feature `bsn-test`).
     #[cfg(feature = "bsn-test")]
-    Four(Brain<Fixed, 4>),
+    Four(Brain<Scalar, 4>),
 }
 
 impl AnyBrain {
@@ -69,12 +85,30 @@ impl AnyBrain {
         AnyBrain::Two(Brain::new(&cfg, seed))
     }
 
+    /// One robot step.
+    #[cfg(not(feature = "cycles"))]
     fn step(&mut self, frame: &SensorFrame) -> Option<StepOutput> {
         match self {
             AnyBrain::Empty => None,
             AnyBrain::Two(b) => Some(b.step(frame)),
             #[cfg(feature = "bsn-test")]
             AnyBrain::Four(b) => Some(b.step(frame)),
+        }
+    }
+
+    /// One robot step; `observer` sees its parts. (Not used for the default image: calling
+    /// `step_observed` with `()` there instead of `step` cost 24 bytes of flash.)
+    #[cfg(feature = "cycles")]
+    fn step(
+        &mut self,
+        frame: &SensorFrame,
+        observer: &mut impl Observer<Scalar>,
+    ) -> Option<StepOutput> {
+        match self {
+            AnyBrain::Empty => None,
+            AnyBrain::Two(b) => Some(b.step_observed(frame, observer)),
+            #[cfg(feature = "bsn-test")]
+            AnyBrain::Four(b) => Some(b.step_observed(frame, observer)),
         }
     }
 
@@ -124,6 +158,9 @@ pub struct Server {
     short: [u8; MAX_SHORT_FRAME],
     brain: AnyBrain,
     watch: Watch,
+    /// The SysTick timestamps of the robot step's parts (feature `cycles`).
+    #[cfg(feature = "cycles")]
+    cycles: crate::cycles::StepTicks,
 }
 
 /// Which buffer holds a reply, and its length.
@@ -146,6 +183,8 @@ impl Server {
             short: [0; MAX_SHORT_FRAME],
             brain: AnyBrain::Empty,
             watch: Watch::Off,
+            #[cfg(feature = "cycles")]
+            cycles: crate::cycles::StepTicks::new(),
         }
     }
 
@@ -175,10 +214,25 @@ impl Server {
     /// encoded reply frame (delimiter included) to `send`.
     pub fn on_byte(&mut self, byte: u8, send: impl FnOnce(&[u8])) {
         // Matched by reference: no second copy of the message on this frame.
+        #[cfg(feature = "cycles")]
+        let t0 = crate::board::ticks();
         let decoded = self.decode(byte);
+        #[cfg(feature = "cycles")]
+        self.cycles.decoded(t0);
         let reply = match &decoded {
             None => return,
+            #[cfg(not(feature = "cycles"))]
             Some(Ok(HostMsg::Sensors(frame))) => self.sensors(frame),
+            #[cfg(feature = "cycles")]
+            Some(Ok(HostMsg::Sensors(frame))) => {
+                let t0 = crate::board::ticks();
+                let reply = self.sensors(frame);
+                // Logged outside the timed parts, and only for a step that ran.
+                if self.cycles.handled(t0) {
+                    self.cycles.log();
+                }
+                reply
+            }
             Some(Ok(HostMsg::Configure { preset, seed })) => self.configure(*preset, *seed),
             Some(Ok(msg)) => self.handle(msg),
             Some(Err(e)) => {
@@ -250,7 +304,12 @@ impl Server {
             self.watch = Watch::Fed;
             return Some(Reply::Command(self.command_len));
         }
+        #[cfg(not(feature = "cycles"))]
         let Some(out) = self.brain.step(frame) else {
+            return self.error(ErrorCode::NotConfigured);
+        };
+        #[cfg(feature = "cycles")]
+        let Some(out) = self.brain.step(frame, &mut self.cycles) else {
             return self.error(ErrorCode::NotConfigured);
         };
         if self.watch == Watch::Stopped {
@@ -263,7 +322,11 @@ impl Server {
         // Fits MAX_FRAME (hil-protocol checks it); on failure the host times out and asks
         // again, and the step is not repeated only if it was kept.
         let reply = CoreMsg::Command(out.command, out.telemetry);
+        #[cfg(feature = "cycles")]
+        let t0 = crate::board::ticks();
         let len = encode(&reply, &mut self.command).ok()?.len();
+        #[cfg(feature = "cycles")]
+        self.cycles.encoded(t0);
         self.command_len = len;
         self.command_seq = frame.seq;
         Some(Reply::Command(len))
@@ -283,6 +346,8 @@ impl Server {
         // Drop the old brain first: never two brains in RAM at once. The watch is armed by
         // the first Sensors of the new brain.
         self.forget_brain();
+        #[cfg(feature = "cycles")]
+        self.cycles.clear();
         #[cfg(not(feature = "bsn-test"))]
         if preset == Preset::BsnTest {
             warn!("configure: preset BsnTest is not built in (feature bsn-test)");

@@ -37,10 +37,11 @@ use ::lm3s6965 as _;
 /// Core clock the baud-rate divisors are computed for: the 12 MHz main oscillator, no PLL
 /// (the reset clock of the board; QEMU's default too). At 50 MHz (PLL) use
 /// [`CLOCK_HZ_PLL`] instead.
+#[cfg_attr(feature = "cycles", allow(dead_code))]
 pub const CLOCK_HZ: u32 = 12_000_000;
 
-/// The core clock with the PLL at 50 MHz (for reference: IBRD 27, FBRD 8).
-#[allow(dead_code)]
+/// The core clock with the PLL at 50 MHz (IBRD 27, FBRD 8): the `cycles` feature's.
+#[cfg_attr(not(feature = "cycles"), allow(dead_code))]
 pub const CLOCK_HZ_PLL: u32 = 50_000_000;
 
 /// Line speed.
@@ -49,7 +50,14 @@ pub const BAUD: u32 = 115_200;
 /// SysTick's clock, the core clock as QEMU's `lm3s6965evb` runs it out of reset:
 /// 200 MHz / (SYSDIV 15 + 1). (The UART divisors use [`CLOCK_HZ`], the silicon's value;
 /// QEMU ignores the baud rate.)
+#[cfg(not(feature = "cycles"))]
 pub const SYSTICK_HZ: u32 = 12_500_000;
+
+/// With the `cycles` feature, [`init`] switches the core to the PLL at 50 MHz
+/// (200 MHz / (SYSDIV 3 + 1)), so that one SysTick tick is 20 ns, i.e. 20 instructions
+/// under QEMU's `-icount shift=0` (instead of 80 at the reset clock).
+#[cfg(feature = "cycles")]
+pub const SYSTICK_HZ: u32 = 50_000_000;
 
 /// Set once UART0 is up: before that, a write would touch a clock-gated peripheral (a bus
 /// fault on silicon).
@@ -118,8 +126,11 @@ fn write(addr: usize, value: u32) {
 }
 
 /// Brings up UART0 at [`BAUD`] 8N1 for [`CLOCK_HZ`] and starts SysTick for [`Clock`]. Call
-/// once, before any other function here.
+/// once, before any other function here. With the `cycles` feature, the core clock is
+/// switched to the PLL at 50 MHz first.
 pub fn init() {
+    #[cfg(feature = "cycles")]
+    init_pll_50mhz();
     init_uart();
     UART_UP.store(true, Ordering::Release);
     // `take` is `None` only when called twice; then SysTick already runs.
@@ -167,6 +178,67 @@ impl Clock {
     }
 }
 
+// System control: raw interrupt status (bit 6: PLL locked) and run-mode clock configuration.
+#[cfg(feature = "cycles")]
+const RIS: usize = 0x400F_E050;
+#[cfg(feature = "cycles")]
+const RCC: usize = 0x400F_E060;
+
+/// The core clock from the PLL at 50 MHz, the data sheet's sequence (LM3S6965 §6.3):
+/// bypass the PLL and stop the system divider, select the 8 MHz crystal of the evaluation
+/// board and power the PLL up, set SYSDIV = 3 (400 MHz / 2 / 4), wait for the lock, then stop
+/// bypassing. QEMU's model derives the core clock from SYSDIV alone (200 MHz / (SYSDIV + 1),
+/// USESYSDIV and BYPASS ignored) and reports the lock as soon as the PLL is powered up.
+#[cfg(feature = "cycles")]
+fn init_pll_50mhz() {
+    const BYPASS: u32 = 1 << 11;
+    const PWRDN: u32 = 1 << 13;
+    const USESYSDIV: u32 = 1 << 22;
+    const SYSDIV_MASK: u32 = 0xF << 23;
+    const XTAL_MASK: u32 = 0xF << 6;
+    const XTAL_8MHZ: u32 = 0xE << 6;
+    const OSCSRC_MASK: u32 = 0b11 << 4;
+    const PLLLRIS: u32 = 1 << 6;
+    let rcc = (read(RCC) | BYPASS) & !USESYSDIV;
+    write(RCC, rcc);
+    let rcc = (rcc & !(XTAL_MASK | OSCSRC_MASK | PWRDN)) | XTAL_8MHZ;
+    write(RCC, rcc);
+    let rcc = (rcc & !SYSDIV_MASK) | (3 << 23) | USESYSDIV;
+    write(RCC, rcc);
+    while read(RIS) & PLLLRIS == 0 {}
+    write(RCC, rcc & !BYPASS);
+}
+
+/// SysTick's counter now (24 bits, counting down at [`SYSTICK_HZ`]): the timestamps of the
+/// `cycles` feature. The ticks from `a` to a later `b` are `a.wrapping_sub(b) & (2^24 - 1)`.
+#[cfg(feature = "cycles")]
+pub fn ticks() -> u32 {
+    SYST::get_current()
+}
+
+/// SysTick's counter mask (24 bits).
+#[cfg(feature = "cycles")]
+pub const TICKS_MASK: u32 = SYSTICK_MASK;
+
+/// Runs a loop of exactly `2 * iterations` instructions (`subs`, `bne`) and returns the
+/// SysTick ticks it took: the calibration of ticks against instructions under QEMU's icount.
+#[cfg(feature = "cycles")]
+pub fn calibration_loop(iterations: u32) -> u32 {
+    let start = ticks();
+    // SAFETY: a register-only countdown loop; no memory, no stack, no flags beyond the
+    // condition codes (clobbered by default).
+    unsafe {
+        core::arch::asm!(
+            "2:",
+            "subs {n}, #1",
+            "bne 2b",
+            n = inout(reg) iterations.max(1) => _,
+            options(nomem, nostack),
+        );
+    }
+    start.wrapping_sub(ticks()) & SYSTICK_MASK
+}
+
 fn init_uart() {
     // Clocks for UART0 and GPIO port A, then a few cycles before touching them.
     write(RCGC1, read(RCGC1) | 1);
@@ -179,7 +251,10 @@ fn init_uart() {
     // latches the divisors), enable.
     write(CR, 0);
     while read(FR) & FR_BUSY != 0 {}
+    #[cfg(not(feature = "cycles"))]
     let (ibrd, fbrd) = divisors(CLOCK_HZ, BAUD);
+    #[cfg(feature = "cycles")]
+    let (ibrd, fbrd) = divisors(CLOCK_HZ_PLL, BAUD);
     write(IBRD, ibrd);
     write(FBRD, fbrd);
     write(LCRH, LCRH_8N1_FIFO);

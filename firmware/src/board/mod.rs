@@ -19,6 +19,8 @@ mod lm3s6965;
 pub use self::lm3s6965::last_ms;
 #[cfg(feature = "lm3s6965")]
 pub use self::lm3s6965::{Clock, init, panic_stop, read_byte, write_all};
+#[cfg(all(feature = "lm3s6965", feature = "cycles"))]
+pub use self::lm3s6965::{SYSTICK_HZ, TICKS_MASK, calibration_loop, ticks};
 
 #[cfg(not(feature = "lm3s6965"))]
 compile_error!("no board selected: enable the `lm3s6965` feature (on by default)");
