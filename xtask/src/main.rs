@@ -8,6 +8,10 @@
 //!   (`lm3s6965evb`), checking them against the in-process brain, over every kind of link.
 //! - `size`: build the firmware and print its flash, static RAM and stack high-water mark
 //!   (measured in a rescue episode under QEMU) against the budgets; fails when over.
+//! - `perf`: build the firmware with instruction counting (`cycles`) for the `Fixed`, `f64`
+//!   and `f32` brains, run the rescue episode on each under QEMU with `-icount shift=0` and
+//!   print (and write to `runs/perf/perf.md`) the instructions per robot step, by part. Not
+//!   part of `test`.
 //! - `fuzz [SECONDS]`: the `hil-protocol` decoder fuzz target (`hil-protocol/fuzz`) under
 //!   `cargo fuzz` for SECONDS (default 30; `test` runs it for 20). cargo-fuzz is installed if
 //!   missing; it needs nightly-only compiler flags (sanitizer, coverage), which the stable
@@ -17,6 +21,7 @@
 //! that installs it.
 
 mod elf;
+mod perf;
 mod size;
 
 use std::io::{BufRead, BufReader};
@@ -34,6 +39,7 @@ fn main() -> ExitCode {
         Some("test") => test(),
         Some("firmware") => firmware(),
         Some("size") => size(),
+        Some("perf") => perf(),
         Some("fuzz") => match args.get(1).map(|a| a.parse::<u32>()) {
             None => fuzz(30),
             Some(Ok(secs)) => fuzz(secs),
@@ -61,6 +67,7 @@ fn usage() -> &'static str {
        test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU\n  \
        firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb)\n  \
        size       firmware flash, static RAM and stack high-water mark against the budgets\n  \
+       perf       instructions per robot step on the firmware under QEMU: fixed, f64, f32\n  \
        fuzz [S]   fuzz the hil-protocol frame decoder for S seconds (default 30)"
 }
 
@@ -296,6 +303,43 @@ fn size() -> Result<(), String> {
     firmware_build()?;
     qemu_available()?;
     size_report()
+}
+
+/// Builds the `cycles` images of the three scalars (copied aside), then the default image
+/// again, and measures them (`perf.rs`).
+fn perf() -> Result<(), String> {
+    ensure_targets(&[FIRMWARE_TARGET])?;
+    qemu_available()?;
+    let variants: [(&'static str, &str); 3] = [
+        ("fixed", "cycles"),
+        ("f64", "cycles,scalar-f64"),
+        ("f32", "cycles,scalar-f32"),
+    ];
+    let mut images = Vec::new();
+    for (name, features) in variants {
+        run(
+            &format!("firmware: cargo build --release --features {features}"),
+            firmware_cargo().args(["build", "--release", "--features", features]),
+        )?;
+        let image = firmware_image().with_file_name(format!("flybrain-firmware-perf-{name}"));
+        std::fs::copy(firmware_image(), &image)
+            .map_err(|e| format!("copying the {name} image to {}: {e}", image.display()))?;
+        images.push((name, image));
+    }
+    // `flybrain-firmware` stays the default build.
+    run(
+        "firmware: cargo build --release",
+        firmware_cargo().args(["build", "--release"]),
+    )?;
+    perf::report(
+        &[
+            (images[0].0, images[0].1.as_path()),
+            (images[1].0, images[1].1.as_path()),
+            (images[2].0, images[2].1.as_path()),
+        ],
+        &root().join("scenarios/rescue.toml"),
+        &root().join("runs/perf/perf.md"),
+    )
 }
 
 fn qemu_available() -> Result<(), String> {

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use brain_core::{Brain, BrainConfig, Fixed, SensorFrame};
+use brain_core::{Brain, BrainConfig, Fixed, Scalar, SensorFrame};
 use hil_protocol::{
     CoreMsg, DELIMITER, FrameDecoder, HostMsg, MAX_FRAME, PROTOCOL_VERSION, Preset, QueryKind,
     SCHEMA, check_hello_ack, encode,
@@ -125,11 +125,14 @@ pub struct StackUse {
 }
 
 /// QEMU with the image, its UART and its monitor on unix sockets; killed on drop.
-struct Qemu {
+pub(crate) struct Qemu {
     child: Child,
     uart: UnixStream,
     monitor: BufReader<UnixStream>,
-    dir: PathBuf,
+    pub(crate) dir: PathBuf,
+    /// `CoreMsg::Stop` frames skipped while waiting for answers (see [`Qemu::start_with`]).
+    pub(crate) stops: u32,
+    skip_stops: bool,
 }
 
 impl Drop for Qemu {
@@ -160,7 +163,27 @@ fn connect(path: &Path, child: &mut Child) -> Result<UnixStream, String> {
 
 impl Qemu {
     fn start(image: &Path) -> Result<Qemu, String> {
-        let dir = std::env::temp_dir().join(format!("flybrain-size-{}", std::process::id()));
+        Qemu::start_with(image, &[], None, false)
+    }
+
+    /// QEMU with `extra` arguments, its stdout (the firmware's defmt log) into `stdout` if
+    /// given; with `skip_stops`, a `CoreMsg::Stop` while waiting for an answer is counted and
+    /// skipped, as a host does (under `-icount ... sleep=off` the guest's clock runs at the
+    /// emulation's speed, so the fail-safe may fire while the host computes).
+    pub(crate) fn start_with(
+        image: &Path,
+        extra: &[&str],
+        stdout: Option<&Path>,
+        skip_stops: bool,
+    ) -> Result<Qemu, String> {
+        let dir = std::env::temp_dir().join(format!(
+            "flybrain-size-{}-{}",
+            std::process::id(),
+            image
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        ));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let uart = dir.join("uart0.sock");
@@ -176,10 +199,17 @@ impl Qemu {
                 "socket,id=u0,path={},server=on,wait=on",
                 uart.display()
             ))
-            .args(["-serial", "chardev:u0", "-kernel"])
+            .args(["-serial", "chardev:u0"])
+            .args(extra)
+            .arg("-kernel")
             .arg(image)
             .stdin(Stdio::null())
-            .stdout(Stdio::null())
+            .stdout(match stdout {
+                Some(path) => Stdio::from(
+                    std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?,
+                ),
+                None => Stdio::null(),
+            })
             .stderr(Stdio::null())
             .spawn()
             .map_err(|e| {
@@ -208,6 +238,8 @@ impl Qemu {
             uart,
             monitor: BufReader::new(monitor),
             dir,
+            stops: 0,
+            skip_stops,
         };
         q.monitor_until_prompt()?;
         Ok(q)
@@ -241,6 +273,19 @@ impl Qemu {
         self.uart.write_all(frame).map_err(|e| format!("UART: {e}"))
     }
 
+    /// Stops the guest and QEMU (its stdout is complete afterwards).
+    pub(crate) fn quit(&mut self) -> Result<(), String> {
+        let _ = self.monitor_command("quit");
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(10) {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return Ok(());
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Err("QEMU did not quit".into())
+    }
+
     fn request(&mut self, msg: &HostMsg) -> Result<CoreMsg, String> {
         self.send(msg)?;
         let mut decoder = FrameDecoder::new();
@@ -266,7 +311,11 @@ impl Qemu {
             // Strict request/response: the answer is the only frame in flight.
             for &b in &chunk[..n] {
                 if let Some(decoded) = decoder.push::<CoreMsg>(b) {
-                    return decoded.map_err(|e| format!("bad frame from the firmware: {e:?}"));
+                    match decoded {
+                        Ok(CoreMsg::Stop(_)) if self.skip_stops => self.stops += 1,
+                        Ok(msg) => return Ok(msg),
+                        Err(e) => return Err(format!("bad frame from the firmware: {e:?}")),
+                    }
                 }
             }
         }
@@ -290,62 +339,13 @@ pub fn stack_high_water(
     }
     let seed = s.seed;
     let mut q = Qemu::start(image)?;
-    q.uart
-        .write_all(&[DELIMITER])
-        .map_err(|e| format!("UART: {e}"))?;
-    match q.request(&HostMsg::Hello {
-        protocol: PROTOCOL_VERSION,
-        schema: SCHEMA,
-    })? {
-        CoreMsg::HelloAck {
-            protocol, schema, ..
-        } => check_hello_ack(protocol, schema).map_err(|m| format!("handshake: {m}"))?,
-        other => return Err(format!("handshake: {other:?}")),
+    let run = episode::<Fixed>(&mut q, &s)?;
+    if let Some(step) = run.first_mismatch {
+        return Err(format!(
+            "robot step {step}: the firmware's state differs from the in-process brain's"
+        ));
     }
-    q.send(&HostMsg::Configure {
-        preset: Preset::Rescue,
-        seed,
-    })?;
-
-    // The episode as host-sim runs it (host_sim::sim), the firmware's commands driving the
-    // robot, and the in-process twin checking every digest.
-    let mut world = World::new(&s, seed);
-    let mut twin = Brain::<Fixed, 2>::new(&cfg, seed);
-    let (mut homing_seen, mut at_home, mut steps) = (false, 0, 0);
-    for step in 1..=s.robot_steps {
-        let frame: SensorFrame = world.sense(step);
-        let local = twin.step(&frame);
-        let (cmd, telemetry) = match q.request(&HostMsg::Sensors(frame))? {
-            CoreMsg::Command(cmd, telemetry) => (cmd, telemetry),
-            other => return Err(format!("robot step {step}: {other:?}")),
-        };
-        if telemetry.digest != local.telemetry.digest || cmd != local.command {
-            return Err(format!(
-                "robot step {step}: the firmware's state differs from the in-process brain's"
-            ));
-        }
-        world.execute(&cmd);
-        steps = step;
-        homing_seen |= cmd.behavior == brain_core::Behavior::Homing;
-        if cmd.behavior == brain_core::Behavior::Rest
-            && cmd.reason == brain_core::Reason::Eb
-            && homing_seen
-        {
-            at_home += 1;
-            if at_home >= 2 {
-                break;
-            }
-        }
-    }
-    // The end of the mission: the report and a digest, as the host asks for them.
-    match q.request(&HostMsg::Query(QueryKind::Targets))? {
-        CoreMsg::Report(r) if r.as_slice() == twin.report() => {}
-        other => return Err(format!("target report: {other:?}")),
-    }
-    match q.request(&HostMsg::Query(QueryKind::Digest))? {
-        CoreMsg::Digest(d) if d == twin.digest() => {}
-        other => return Err(format!("digest query: {other:?}")),
-    }
+    let steps = run.robot_steps;
 
     // Stop the guest, save the stack region, count the untouched paint from the bottom.
     let (bottom, top) = region;
@@ -386,8 +386,89 @@ pub fn stack_high_water(
     })
 }
 
+/// The outcome of [`episode`].
+pub(crate) struct Episode {
+    /// Robot steps run.
+    pub robot_steps: u32,
+    /// Robot steps whose command or digest differed from the in-process twin's, and the
+    /// end-of-mission report and digest when they differed.
+    pub mismatches: u32,
+    /// The first robot step that differed.
+    pub first_mismatch: Option<u32>,
+}
+
+/// The rescue scenario's episode (its default seed) on the firmware behind `q`, as host-sim
+/// runs it (`host_sim::sim`): handshake, `Configure { Rescue }`, the world driven by the
+/// firmware's commands, an in-process `Brain<S, 2>` twin compared at every robot step, the
+/// end-of-mission report and digest queried.
+pub(crate) fn episode<S: Scalar>(q: &mut Qemu, s: &Scenario) -> Result<Episode, String> {
+    let cfg = BrainConfig::rescue();
+    let seed = s.seed;
+    q.uart
+        .write_all(&[DELIMITER])
+        .map_err(|e| format!("UART: {e}"))?;
+    match q.request(&HostMsg::Hello {
+        protocol: PROTOCOL_VERSION,
+        schema: SCHEMA,
+    })? {
+        CoreMsg::HelloAck {
+            protocol, schema, ..
+        } => check_hello_ack(protocol, schema).map_err(|m| format!("handshake: {m}"))?,
+        other => return Err(format!("handshake: {other:?}")),
+    }
+    q.send(&HostMsg::Configure {
+        preset: Preset::Rescue,
+        seed,
+    })?;
+
+    let mut world = World::new(s, seed);
+    let mut twin = Brain::<S, 2>::new(&cfg, seed);
+    let mut run = Episode {
+        robot_steps: 0,
+        mismatches: 0,
+        first_mismatch: None,
+    };
+    let (mut homing_seen, mut at_home) = (false, 0);
+    for step in 1..=s.robot_steps {
+        let frame: SensorFrame = world.sense(step);
+        let local = twin.step(&frame);
+        let (cmd, telemetry) = match q.request(&HostMsg::Sensors(frame))? {
+            CoreMsg::Command(cmd, telemetry) => (cmd, telemetry),
+            other => return Err(format!("robot step {step}: {other:?}")),
+        };
+        if telemetry.digest != local.telemetry.digest || cmd != local.command {
+            run.mismatches += 1;
+            run.first_mismatch.get_or_insert(step);
+        }
+        world.execute(&cmd);
+        run.robot_steps = step;
+        homing_seen |= cmd.behavior == brain_core::Behavior::Homing;
+        if cmd.behavior == brain_core::Behavior::Rest
+            && cmd.reason == brain_core::Reason::Eb
+            && homing_seen
+        {
+            at_home += 1;
+            if at_home >= 2 {
+                break;
+            }
+        }
+    }
+    // The end of the mission: the report and a digest, as the host asks for them.
+    match q.request(&HostMsg::Query(QueryKind::Targets))? {
+        CoreMsg::Report(r) if r.as_slice() == twin.report() => {}
+        CoreMsg::Report(_) if run.mismatches > 0 => run.mismatches += 1,
+        other => return Err(format!("target report: {other:?}")),
+    }
+    match q.request(&HostMsg::Query(QueryKind::Digest))? {
+        CoreMsg::Digest(d) if d == twin.digest() => {}
+        CoreMsg::Digest(_) if run.mismatches > 0 => run.mismatches += 1,
+        other => return Err(format!("digest query: {other:?}")),
+    }
+    Ok(run)
+}
+
 /// `n` with thousands separators.
-fn bytes(n: u32) -> String {
+pub(crate) fn bytes(n: u32) -> String {
     let s = n.to_string();
     let mut out = String::new();
     for (i, c) in s.chars().enumerate() {
