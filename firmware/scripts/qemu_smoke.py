@@ -6,6 +6,7 @@ does), then speaks hil-protocol by hand: postcard -> CRC-32C (LE) -> COBS -> 0x0
 encoder is checked against hil-protocol's golden vector `testdata/host_hello.hex` first.
 
 Usage (from firmware/):  python3 scripts/qemu_smoke.py [ELF]
+An ELF under target/thumbv7em-none-eabihf/ (the STM32F405 image) boots on `netduinoplus2`.
 Exit code 0 when every reply is the expected one. With FLYBRAIN_DUMP=FILE, every reply
 frame is also written to FILE as one hex line. QEMU's stdout (the firmware's defmt log) goes
 to FLYBRAIN_LOG=FILE if set (decode it with `host-sim firmware-log FILE --elf ELF`), else
@@ -165,9 +166,11 @@ class Link:
     def __init__(self, elf: str):
         self.dir = tempfile.mkdtemp(prefix="flybrain-")
         self.path = os.path.join(self.dir, "uart0.sock")
+        # The STM32F405 image (thumbv7em) runs on the Netduino Plus 2, which sets its CPU.
+        machine = (["-machine", "netduinoplus2"] if "thumbv7em-none-eabihf" in elf
+                   else ["-cpu", "cortex-m3", "-machine", "lm3s6965evb"])
         self.qemu = subprocess.Popen(
-            ["qemu-system-arm", "-cpu", "cortex-m3", "-machine", "lm3s6965evb", "-nographic",
-             "-monitor", "none", "-semihosting-config", "enable=on,target=native",
+            ["qemu-system-arm", *machine, "-nographic", "-monitor", "none", "-semihosting-config", "enable=on,target=native",
              "-chardev", f"socket,id=u0,path={self.path},server=on,wait=on",
              "-serial", "chardev:u0", "-kernel", elf],
             stdin=subprocess.DEVNULL,
@@ -185,6 +188,10 @@ class Link:
                     raise
                 time.sleep(0.02)
         self.sock.settimeout(5.0)
+        if "thumbv7em-none-eabihf" in elf:
+            # The STM32's USART drops what arrives before the firmware enables it (UE, RE),
+            # as on silicon; QEMU boots the firmware only once the socket is connected.
+            time.sleep(0.2)
         self.buf = b""
         self.replies = []
 

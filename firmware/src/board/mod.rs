@@ -20,5 +20,20 @@ pub use self::lm3s6965::last_ms;
 #[cfg(feature = "lm3s6965")]
 pub use self::lm3s6965::{Clock, init, panic_stop, read_byte, write_all};
 
-#[cfg(not(feature = "lm3s6965"))]
-compile_error!("no board selected: enable the `lm3s6965` feature (on by default)");
+// With both boards on, only the `compile_error!` below is reported.
+#[cfg(all(feature = "stm32f405", not(feature = "lm3s6965")))]
+#[allow(unsafe_code)]
+mod stm32f405;
+#[cfg(all(feature = "stm32f405", not(feature = "lm3s6965"), feature = "defmt"))]
+pub use self::stm32f405::last_ms;
+#[cfg(all(feature = "stm32f405", not(feature = "lm3s6965")))]
+pub use self::stm32f405::{Clock, init, panic_stop, read_byte, write_all};
+
+#[cfg(not(any(feature = "lm3s6965", feature = "stm32f405")))]
+compile_error!(
+    "no board selected: enable `lm3s6965` (on by default) or `stm32f405` (with --no-default-features)"
+);
+#[cfg(all(feature = "lm3s6965", feature = "stm32f405"))]
+compile_error!(
+    "two boards selected: `lm3s6965` is on by default, build `stm32f405` with --no-default-features"
+);
