@@ -47,6 +47,8 @@ enum Command {
         no_neurons: bool,
         /// Where the brain runs: `inproc` (this process); `qemu[:ELF]` (the firmware under
         /// QEMU, default image firmware/target/thumbv7m-none-eabi/release/flybrain-firmware);
+        /// `qemu-stm32f405[:ELF]` (the STM32F405 image under QEMU's netduinoplus2, default
+        /// firmware/target/thumbv7em-none-eabihf/release/flybrain-firmware);
         /// `tcp:HOST:PORT` (a core on a TCP port, e.g. QEMU started with
         /// `-serial tcp::4444,server=on,nodelay=on`); `serial:PATH[@BAUD]` (a board on a
         /// serial port, 115200 baud by default). With a link, an in-process twin checks every
@@ -71,7 +73,7 @@ enum Command {
         /// The brain's arithmetic.
         #[arg(long, value_enum, default_value = "fixed")]
         arith: Arith,
-        /// Where the brain runs: `inproc`, `qemu[:ELF]`, `tcp:HOST:PORT` or
+        /// Where the brain runs: `inproc`, `qemu[:ELF]`, `qemu-stm32f405[:ELF]`, `tcp:HOST:PORT` or
         /// `serial:PATH[@BAUD]` (see `run --help`). QEMU runs one emulator per worker; a TCP
         /// or serial core runs the seeds one after the other.
         #[arg(long, default_value = "inproc", value_parser = parse_link)]
@@ -236,7 +238,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     }
                     opts.neurons = false;
                     let raw = match &remote {
-                        LinkSpec::Qemu(image) => {
+                        LinkSpec::Qemu(image) | LinkSpec::QemuStm32f405(image) => {
                             std::fs::create_dir_all(&out)?;
                             let raw = out.join("firmware.defmt");
                             let image = host_sim::link::image_for(image, host_sim::sim::preset(&s));

@@ -35,6 +35,7 @@ pub fn link_name(spec: &LinkSpec) -> String {
     match spec {
         LinkSpec::InProcess => "inproc".into(),
         LinkSpec::Qemu(_) => "qemu".into(),
+        LinkSpec::QemuStm32f405(_) => "qemu-stm32f405".into(),
         LinkSpec::Tcp(a) => format!("tcp:{a}"),
         LinkSpec::Serial { path, baud } => format!("serial:{path}@{baud}"),
     }

@@ -38,7 +38,7 @@ use hil_protocol::{
 use serde::Serialize;
 
 pub use fault::{FaultConfig, FaultCounts, FaultKind, FaultyTransport};
-pub use qemu::{QemuLink, bsn_image, default_image};
+pub use qemu::{QemuLink, QemuMachine, bsn_image, default_image, stm32f405_image};
 
 /// What can go wrong on a link, named, each with what to do about it.
 #[derive(Debug, thiserror::Error)]
@@ -470,6 +470,9 @@ pub enum LinkSpec {
     InProcess,
     /// The firmware image under QEMU (`lm3s6965evb`), started and stopped by the link.
     Qemu(PathBuf),
+    /// The STM32F405 image (Cortex-M4F) under QEMU's `netduinoplus2`
+    /// (`qemu-stm32f405[:ELF]`), started and stopped by the link.
+    QemuStm32f405(PathBuf),
     /// A core on a TCP port (`HOST:PORT`): QEMU started by hand with
     /// `-serial tcp::PORT,server=on,nodelay=on`, or a board behind a serial-to-TCP bridge.
     Tcp(String),
@@ -488,7 +491,7 @@ impl FromStr for LinkSpec {
     fn from_str(s: &str) -> Result<Self, String> {
         let bad = || {
             format!(
-                "a link is inproc, qemu, qemu:ELF, tcp:HOST:PORT or serial:PATH[@BAUD], not {s:?}"
+                "a link is inproc, qemu, qemu:ELF, qemu-stm32f405, qemu-stm32f405:ELF, tcp:HOST:PORT or serial:PATH[@BAUD], not {s:?}"
             )
         };
         if s == "inproc" {
@@ -502,6 +505,16 @@ impl FromStr for LinkSpec {
                 Err(bad())
             } else {
                 Ok(LinkSpec::Qemu(PathBuf::from(p)))
+            };
+        }
+        if s == "qemu-stm32f405" {
+            return Ok(LinkSpec::QemuStm32f405(stm32f405_image()));
+        }
+        if let Some(p) = s.strip_prefix("qemu-stm32f405:") {
+            return if p.is_empty() {
+                Err(bad())
+            } else {
+                Ok(LinkSpec::QemuStm32f405(PathBuf::from(p)))
             };
         }
         if let Some(a) = s.strip_prefix("tcp:") {
@@ -539,7 +552,10 @@ impl LinkSpec {
     /// Whether several episodes may run at once, each on its own link: true for QEMU (one
     /// emulator per episode), false for a single device or port.
     pub fn parallel(&self) -> bool {
-        matches!(self, LinkSpec::InProcess | LinkSpec::Qemu(_))
+        matches!(
+            self,
+            LinkSpec::InProcess | LinkSpec::Qemu(_) | LinkSpec::QemuStm32f405(_)
+        )
     }
 
     /// Opens the link and configures `preset` with `seed`; `None` for in-process.
@@ -567,6 +583,14 @@ impl LinkSpec {
                     firmware_log,
                 )?))
             }
+            // One image: the 2-drive brain (a BsnTest `Configure` is answered `Unsupported`).
+            LinkSpec::QemuStm32f405(image) => Some(Box::new(QemuLink::start_on(
+                QemuMachine::Netduinoplus2,
+                image,
+                preset,
+                seed,
+                firmware_log,
+            )?)),
             LinkSpec::Tcp(addr) => Some(Box::new(open_tcp(addr, preset, seed)?)),
             LinkSpec::Serial { path, baud } => {
                 Some(Box::new(open_serial(path, *baud, preset, seed)?))
@@ -657,6 +681,14 @@ mod tests {
             Ok(LinkSpec::Qemu("/tmp/fw.elf".into()))
         );
         assert_eq!(
+            "qemu-stm32f405".parse(),
+            Ok(LinkSpec::QemuStm32f405(stm32f405_image()))
+        );
+        assert_eq!(
+            "qemu-stm32f405:/tmp/f4.elf".parse(),
+            Ok(LinkSpec::QemuStm32f405("/tmp/f4.elf".into()))
+        );
+        assert_eq!(
             "tcp:127.0.0.1:4444".parse(),
             Ok(LinkSpec::Tcp("127.0.0.1:4444".into()))
         );
@@ -677,6 +709,8 @@ mod tests {
         for bad in [
             "",
             "qemu:",
+            "qemu-stm32f405:",
+            "qemu-stm32f4",
             "tcp:4444",
             "tcp:host:port",
             "serial:",
@@ -687,6 +721,7 @@ mod tests {
             assert!(e.contains(&format!("{bad:?}")), "{bad}: {e}");
         }
         assert!(LinkSpec::Qemu(default_image()).parallel());
+        assert!(LinkSpec::QemuStm32f405(stm32f405_image()).parallel());
         assert!(!LinkSpec::Tcp("h:1".into()).parallel());
     }
 }

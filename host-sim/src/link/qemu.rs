@@ -5,6 +5,10 @@
 //! -semihosting-config enable=on,target=native -chardev socket,id=u0,path=SOCK,server=on,wait=on
 //! -serial chardev:u0 -kernel ELF`: a unix socket per link, so that parallel runs never clash on
 //! a port. QEMU is killed when the link is dropped.
+//!
+//! The STM32F405 image ([`QemuMachine::Netduinoplus2`]) runs as
+//! `qemu-system-arm -machine netduinoplus2 ...` with the same options (the machine sets its
+//! Cortex-M4 itself); its USART1 is the first `-serial`.
 
 use std::os::unix::net::UnixStream;
 use std::path::{Path, PathBuf};
@@ -27,6 +31,46 @@ pub fn default_image() -> PathBuf {
 /// the flash budget).
 pub fn bsn_image() -> PathBuf {
     default_image().with_file_name("flybrain-firmware-bsn-test")
+}
+
+/// The STM32F405 image (`--no-default-features --features stm32f405,defmt --target
+/// thumbv7em-none-eabihf`), which `cargo xtask firmware` builds too; it runs on
+/// [`QemuMachine::Netduinoplus2`].
+pub fn stm32f405_image() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../firmware/target/thumbv7em-none-eabihf/release/flybrain-firmware")
+}
+
+/// The QEMU machine a firmware image is built for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QemuMachine {
+    /// TI LM3S6965 evaluation board (Cortex-M3): the default image, UART0.
+    Lm3s6965evb,
+    /// Netduino Plus 2 (STM32F405, Cortex-M4F): the `stm32f405` image, USART1.
+    Netduinoplus2,
+}
+
+impl QemuMachine {
+    /// The CPU and machine options of `qemu-system-arm`.
+    pub fn args(self) -> &'static [&'static str] {
+        match self {
+            QemuMachine::Lm3s6965evb => &["-cpu", "cortex-m3", "-machine", "lm3s6965evb"],
+            // The machine has its SoC's Cortex-M4 (FPU included); no `-cpu` needed.
+            QemuMachine::Netduinoplus2 => &["-machine", "netduinoplus2"],
+        }
+    }
+
+    /// How long the host waits after connecting before it speaks. QEMU starts the firmware
+    /// only once the socket is connected, and the STM32's USART (as on silicon) drops what
+    /// arrives before the firmware has enabled it; the LM3S6965's UART model takes bytes at
+    /// any time. A host that speaks too early loses its first request and sends it again after
+    /// the answer timeout, so this only saves time.
+    fn boot_settle(self) -> Duration {
+        match self {
+            QemuMachine::Lm3s6965evb => Duration::ZERO,
+            QemuMachine::Netduinoplus2 => Duration::from_millis(200),
+        }
+    }
 }
 
 /// How long QEMU may take to open its UART socket.
@@ -72,11 +116,51 @@ impl QemuLink {
     ) -> Result<QemuLink, LinkError> {
         QemuLink::start_with(image, preset, seed, RetryPolicy::QEMU, firmware_log, |s| s)
     }
+
+    /// [`start_logged`](Self::start_logged) on `machine`.
+    pub fn start_on(
+        machine: QemuMachine,
+        image: &Path,
+        preset: Preset,
+        seed: u64,
+        firmware_log: Option<&Path>,
+    ) -> Result<QemuLink, LinkError> {
+        QemuLink::start_on_with(
+            machine,
+            image,
+            preset,
+            seed,
+            RetryPolicy::QEMU,
+            firmware_log,
+            |s| s,
+        )
+    }
 }
 
 impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
     /// [`QemuLink::start_logged`] with a retry policy and the UART stream wrapped by `wrap`.
     pub fn start_with(
+        image: &Path,
+        preset: Preset,
+        seed: u64,
+        policy: RetryPolicy,
+        firmware_log: Option<&Path>,
+        wrap: impl FnOnce(UnixStream) -> T,
+    ) -> Result<QemuLink<T>, LinkError> {
+        QemuLink::start_on_with(
+            QemuMachine::Lm3s6965evb,
+            image,
+            preset,
+            seed,
+            policy,
+            firmware_log,
+            wrap,
+        )
+    }
+
+    /// [`QemuLink::start_with`] on `machine`.
+    pub fn start_on_with(
+        machine: QemuMachine,
         image: &Path,
         preset: Preset,
         seed: u64,
@@ -98,11 +182,8 @@ impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
         let _ = std::fs::remove_file(&socket);
         let program = "qemu-system-arm";
         let child = Command::new(program)
+            .args(machine.args())
             .args([
-                "-cpu",
-                "cortex-m3",
-                "-machine",
-                "lm3s6965evb",
                 "-nographic",
                 "-monitor",
                 "none",
@@ -139,7 +220,11 @@ impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
             }
         };
         stream.set_read_timeout(Some(POLL))?;
-        let place = format!("qemu:{}", image.display());
+        std::thread::sleep(machine.boot_settle());
+        let place = match machine {
+            QemuMachine::Lm3s6965evb => format!("qemu:{}", image.display()),
+            QemuMachine::Netduinoplus2 => format!("qemu-stm32f405:{}", image.display()),
+        };
         let link = FramedLink::open(wrap(stream), place, policy, preset, seed)?;
         Ok(QemuLink {
             link,
