@@ -18,25 +18,28 @@ pub fn scenario(name: &str) -> Scenario {
     Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Whether `qemu-system-arm` and the firmware image are there. Without them a test says so
+/// Whether `qemu-system-arm` and the firmware images (the LM3S6965 ones and the STM32F405
+/// one) are there. Without them a test says so
 /// and passes, unless `FLYBRAIN_REQUIRE_QEMU` is set (`cargo xtask test` sets it after
 /// building the image), which turns a missing prerequisite into a failure.
 pub fn firmware_prerequisites() -> bool {
     let (image, bsn) = (host_sim::link::default_image(), host_sim::link::bsn_image());
+    let stm32 = host_sim::link::stm32f405_image();
     let qemu = std::process::Command::new("qemu-system-arm")
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    let found = image.is_file() && bsn.is_file();
+    let found = image.is_file() && bsn.is_file() && stm32.is_file();
     if qemu && found {
         return true;
     }
     let why = format!(
-        "qemu-system-arm {}, firmware images {} ({}, {})",
+        "qemu-system-arm {}, firmware images {} ({}, {}, {})",
         if qemu { "found" } else { "missing" },
         if found { "found" } else { "missing" },
         image.display(),
-        bsn.display()
+        bsn.display(),
+        stm32.display()
     );
     assert!(
         std::env::var_os("FLYBRAIN_REQUIRE_QEMU").is_none(),

@@ -5,7 +5,8 @@
 //!   `thumbv6m-none-eabi` and `thumbv7m-none-eabi`, and the firmware built and booted under QEMU. Ends with one line
 //!   `tests: N passed, N failed` that sums every `cargo test` result.
 //! - `firmware`: build the firmware and run scenario episodes on it under QEMU
-//!   (`lm3s6965evb`), checking them against the in-process brain, over every kind of link.
+//!   (`lm3s6965evb`, and the STM32F405 image on `netduinoplus2`), checking them against the
+//!   in-process brain, over every kind of link.
 //! - `size`: build the firmware and print its flash, static RAM and stack high-water mark
 //!   (measured in a rescue episode under QEMU) against the budgets; fails when over.
 //! - `fuzz [SECONDS]`: the `hil-protocol` decoder fuzz target (`hil-protocol/fuzz`) under
@@ -27,6 +28,17 @@ use std::process::{Command, ExitCode, Stdio};
 const CORE_TARGETS: [&str; 2] = ["thumbv6m-none-eabi", "thumbv7m-none-eabi"];
 /// Target of the QEMU firmware.
 const FIRMWARE_TARGET: &str = "thumbv7m-none-eabi";
+/// Target of the STM32F405 firmware (Cortex-M4F; QEMU `netduinoplus2`).
+const STM32_TARGET: &str = "thumbv7em-none-eabihf";
+/// Cargo arguments of the STM32F405 image (one board at a time: no default features).
+const STM32_ARGS: [&str; 6] = [
+    "--release",
+    "--no-default-features",
+    "--features",
+    "stm32f405,defmt",
+    "--target",
+    STM32_TARGET,
+];
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -59,7 +71,7 @@ fn usage() -> &'static str {
      \n\
      commands:\n  \
        test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU\n  \
-       firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb)\n  \
+       firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb, netduinoplus2)\n  \
        size       firmware flash, static RAM and stack high-water mark against the budgets\n  \
        fuzz [S]   fuzz the hil-protocol frame decoder for S seconds (default 30)"
 }
@@ -243,7 +255,7 @@ fn firmware_cargo() -> Command {
 }
 
 fn firmware_checks() -> Result<(), String> {
-    ensure_targets(&[FIRMWARE_TARGET])?;
+    ensure_targets(&[FIRMWARE_TARGET, STM32_TARGET])?;
     run(
         "firmware: cargo fmt --check",
         firmware_cargo().args(["fmt", "--", "--check"]),
@@ -251,6 +263,13 @@ fn firmware_checks() -> Result<(), String> {
     run(
         "firmware: cargo clippy",
         firmware_cargo().args(["clippy", "--release", "--", "-D", "warnings"]),
+    )?;
+    run(
+        "firmware: cargo clippy (stm32f405)",
+        firmware_cargo()
+            .arg("clippy")
+            .args(STM32_ARGS)
+            .args(["--", "-D", "warnings"]),
     )
 }
 
@@ -266,10 +285,15 @@ fn firmware_bsn_image() -> PathBuf {
     firmware_image().with_file_name("flybrain-firmware-bsn-test")
 }
 
-/// Builds both images: the one with `bsn-test` first (copied aside), then the default one, so
-/// that `flybrain-firmware` is always the default build.
+/// Builds the images: the STM32F405 one (its own target directory), then the LM3S6965 one
+/// with `bsn-test` first (copied aside), then the default one, so that `flybrain-firmware` is
+/// always the default build.
 fn firmware_build() -> Result<(), String> {
-    ensure_targets(&[FIRMWARE_TARGET])?;
+    ensure_targets(&[FIRMWARE_TARGET, STM32_TARGET])?;
+    run(
+        "firmware: cargo build (stm32f405, thumbv7em-none-eabihf)",
+        firmware_cargo().arg("build").args(STM32_ARGS),
+    )?;
     run(
         "firmware: cargo build --release --features bsn-test",
         firmware_cargo().args(["build", "--release", "--features", "bsn-test"]),
@@ -326,6 +350,8 @@ fn firmware() -> Result<(), String> {
             "firmware",
             "--test",
             "links",
+            "--test",
+            "stm32",
         ],
         &[("FLYBRAIN_REQUIRE_QEMU", "1")],
         &mut totals,
