@@ -24,8 +24,11 @@ mod server;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hio};
-// The defmt global logger: frames over semihosting to the host's stdout.
-#[cfg(feature = "defmt")]
+// The defmt global logger: frames over semihosting to the host's stdout; with `rtt`, over
+// RTT to a debug probe instead.
+#[cfg(feature = "rtt")]
+use defmt_rtt as _;
+#[cfg(all(feature = "defmt", not(feature = "rtt")))]
 use defmt_semihosting as _;
 
 // Log lines carry the firmware's clock, in ms (shown as seconds.milliseconds).
