@@ -107,6 +107,107 @@ pub struct Executed {
     pub seconds: f64,
 }
 
+/// The translational channel of a [`Drive`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Trans {
+    /// Drive at this velocity, mm/s (ARCOS `VEL`), clamped to the top speed.
+    Velocity(f64),
+    /// Drive this much farther, mm (ARCOS `MOVE`), at [`Drive::trans_max`], stopping on it.
+    Move {
+        /// Distance still to go, mm (negative: backwards).
+        left_mm: f64,
+    },
+}
+
+/// The rotational channel of a [`Drive`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rot {
+    /// Turn at this velocity, rad/s (ARCOS `RVEL`), clamped to the top rotational speed.
+    Velocity(f64),
+    /// Turn to this heading of the odometry frame, rad (ARCOS `HEAD`), at
+    /// [`Drive::rot_max`], the shortest way, and hold it.
+    Heading(f64),
+}
+
+/// Motion the way a Pioneer's controller drives: a translational and a rotational channel,
+/// each a velocity or a position target, reached within acceleration limits at every physics
+/// tick ([`World::step_drive`]). The brain's own commands do not use it: they are carried out
+/// whole by [`World::execute`]; a drive is for a client that steers the robot over time
+/// (the ARCOS server).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Drive {
+    /// The translational target.
+    pub trans: Trans,
+    /// The rotational target.
+    pub rot: Rot,
+    /// Top speed of a [`Trans::Move`], mm/s (ARCOS `SETV`).
+    pub trans_max: f64,
+    /// Translational acceleration, mm/s².
+    pub trans_accel: f64,
+    /// Translational deceleration, mm/s².
+    pub trans_decel: f64,
+    /// Top rotational speed of a [`Rot::Heading`], rad/s (ARCOS `SETRV`).
+    pub rot_max: f64,
+    /// Rotational acceleration, rad/s².
+    pub rot_accel: f64,
+    /// Rotational deceleration, rad/s².
+    pub rot_decel: f64,
+    /// Set when a tick was blocked (the robot pushed against something); the owner clears it.
+    pub stalled: bool,
+    v: f64,
+    w: f64,
+}
+
+impl Default for Drive {
+    fn default() -> Self {
+        Drive::new()
+    }
+}
+
+impl Drive {
+    /// Standing, both channels at velocity 0, the P3-AT's limits.
+    pub const fn new() -> Drive {
+        Drive {
+            trans: Trans::Velocity(0.0),
+            rot: Rot::Velocity(0.0),
+            trans_max: MAX_SPEED,
+            trans_accel: ACCEL,
+            trans_decel: DECEL,
+            rot_max: MAX_ROT_SPEED,
+            rot_accel: ROT_ACCEL,
+            rot_decel: ROT_ACCEL,
+            stalled: false,
+            v: 0.0,
+            w: 0.0,
+        }
+    }
+
+    /// The current velocities: mm/s, rad/s.
+    pub fn velocity(&self) -> (f64, f64) {
+        (self.v, self.w)
+    }
+
+    /// Both channels to velocity 0: the robot decelerates to a stop.
+    pub fn stop(&mut self) {
+        self.trans = Trans::Velocity(0.0);
+        self.rot = Rot::Velocity(0.0);
+    }
+
+    /// Stands at once (both velocities 0 now) with both channels at velocity 0.
+    pub fn halt(&mut self) {
+        self.stop();
+        self.v = 0.0;
+        self.w = 0.0;
+    }
+}
+
+/// The change of a velocity `v` toward `want` in one tick of `dt`: at most `accel · dt` while
+/// speeding up, `decel · dt` while slowing down (the rule of [`World::execute`]).
+fn ramp(v: f64, want: f64, accel: f64, decel: f64, dt: f64) -> f64 {
+    let limit = (if want.abs() > v.abs() { accel } else { decel }) * dt;
+    (want - v).clamp(-limit, limit)
+}
+
 /// The world.
 #[derive(Clone, Debug)]
 pub struct World {
@@ -433,6 +534,90 @@ impl World {
         out
     }
 
+    /// The physics tick, s.
+    pub fn tick_s(&self) -> f64 {
+        self.tick
+    }
+
+    /// Sets the battery level (fraction, clamped to [0, 1]).
+    pub fn set_battery(&mut self, level: f64) {
+        self.battery = level.clamp(0.0, 1.0);
+    }
+
+    /// Resets the odometry to 0, 0, 0 at the current pose (ARCOS `SETO`). The odometry error
+    /// model carries on.
+    pub fn reset_odometry(&mut self) {
+        self.odom = (0.0, 0.0, 0.0);
+    }
+
+    /// One physics tick of a [`Drive`]: its channels' next velocities within its limits, then
+    /// the motion. Returns false when the tick would collide: it is not taken, the robot stands
+    /// (both velocities 0) and [`Drive::stalled`] is set; the channels keep their targets. The
+    /// battery drains per millimetre driven (not per robot step: that is the episode's).
+    ///
+    /// The position modes follow [`World::execute`]'s profiles tick for tick: a
+    /// [`Trans::Move`] at [`Drive::trans_max`] drives as `execute` drives at that speed, a
+    /// [`Rot::Heading`] turns as `execute` turns, but to a heading of the odometry frame (the
+    /// one a Pioneer's controller steers by), not by an angle of the true pose.
+    pub fn step_drive(&mut self, d: &mut Drive) -> bool {
+        let dt = self.tick;
+        // Translation.
+        match &mut d.trans {
+            Trans::Velocity(target) => {
+                let want = target.clamp(-MAX_SPEED, MAX_SPEED);
+                d.v += ramp(d.v, want, d.trans_accel, d.trans_decel, dt);
+            }
+            Trans::Move { left_mm } => {
+                let left = *left_mm;
+                if left.abs() < 0.5 && d.v.abs() < d.trans_decel * dt {
+                    d.v = 0.0;
+                } else {
+                    let top = d.trans_max.clamp(0.0, MAX_SPEED);
+                    let want =
+                        left.signum() * top.min(libm::sqrt(2.0 * d.trans_decel * left.abs()));
+                    d.v += ramp(d.v, want, d.trans_accel, d.trans_decel, dt);
+                    if (d.v * dt).abs() > left.abs() {
+                        d.v = left / dt;
+                    }
+                }
+            }
+        }
+        // Rotation.
+        match d.rot {
+            Rot::Velocity(target) => {
+                let want = target.clamp(-MAX_ROT_SPEED, MAX_ROT_SPEED);
+                d.w += ramp(d.w, want, d.rot_accel, d.rot_decel, dt);
+            }
+            Rot::Heading(target) => {
+                let left = wrap(target - self.odom.2);
+                if left.abs() < 1e-4 && d.w.abs() < d.rot_accel * dt {
+                    d.w = 0.0;
+                } else {
+                    let top = d.rot_max.clamp(0.0, MAX_ROT_SPEED);
+                    let want = left.signum() * top.min(libm::sqrt(2.0 * d.rot_decel * left.abs()));
+                    d.w += ramp(d.w, want, d.rot_accel, d.rot_decel, dt);
+                    if (d.w * dt).abs() > left.abs() {
+                        d.w = left / dt;
+                    }
+                }
+            }
+        }
+        if d.v == 0.0 && d.w == 0.0 {
+            return true;
+        }
+        if !self.tick_motion(d.v, d.w) {
+            d.v = 0.0;
+            d.w = 0.0;
+            d.stalled = true;
+            return false;
+        }
+        if let Trans::Move { left_mm } = &mut d.trans {
+            *left_mm -= d.v * dt;
+        }
+        self.battery = (self.battery - (d.v * dt).abs() * self.battery_per_mm).clamp(0.0, 1.0);
+        true
+    }
+
     /// Distance along a ray from (x, y) in direction `dir` to the first wall, box or object
     /// (mm; infinity if none).
     pub fn ray(&self, x: f64, y: f64, dir: f64) -> f64 {
@@ -498,11 +683,22 @@ impl World {
 
     /// What the robot senses now.
     pub fn sense(&mut self, seq: u32) -> SensorFrame {
-        let p = self.pose;
+        let mut f = self.sense_virtual(self.pose, seq);
+        f.battery = Level::from_fraction(self.battery);
+        f.contact = self.contact;
+        f.sonar_mm = self.sonar();
+        f.odometry = odometry_reading(self.odom);
+        f
+    }
+
+    /// The virtual sensors of a robot at `p` (world frame): odor, punishment, reward and the
+    /// camera's detections, with the scenario's noise; the other fields of the frame are left
+    /// at their defaults. [`World::sense`] is this at the true pose plus sonar, odometry,
+    /// battery and contact; a host driving a real or remote robot calls it with the pose the
+    /// robot reports.
+    pub fn sense_virtual(&mut self, p: Pose, seq: u32) -> SensorFrame {
         let mut f = SensorFrame {
             seq,
-            battery: Level::from_fraction(self.battery),
-            contact: self.contact,
             ..SensorFrame::default()
         };
         let s = self.sensors.clone();
@@ -563,15 +759,6 @@ impl World {
         f.odor = odor.map(Level::from_fraction);
         f.punishment = Level::from_fraction(pun);
         f.reward = Level::from_fraction(rew);
-        f.sonar_mm = self.sonar();
-        let (x, y, th) = self.odom;
-        f.odometry = Odometry {
-            x_mm: x.round() as i32,
-            y_mm: y.round() as i32,
-            heading: ((th.rem_euclid(core::f64::consts::TAU) / core::f64::consts::TAU * 65536.0)
-                .round() as u32
-                & 0xFFFF) as u16,
-        };
         f
     }
 
@@ -586,6 +773,17 @@ impl World {
     pub fn odometry_to_world(&self, x: f64, y: f64) -> (f64, f64) {
         let (s, c) = libm::sincos(self.home.th);
         (self.home.x + x * c - y * s, self.home.y + x * s + y * c)
+    }
+}
+
+/// An odometry pose (mm, mm, rad) as the brain reads it.
+fn odometry_reading((x, y, th): (f64, f64, f64)) -> Odometry {
+    Odometry {
+        x_mm: x.round() as i32,
+        y_mm: y.round() as i32,
+        heading: ((th.rem_euclid(core::f64::consts::TAU) / core::f64::consts::TAU * 65536.0).round()
+            as u32
+            & 0xFFFF) as u16,
     }
 }
 

@@ -3,7 +3,7 @@
 
 use brain_core::io::{Behavior, MotorCommand, Reason, contact};
 use host_sim::scenario::{OdometryMode, Scenario};
-use host_sim::world::{BODY_LENGTH_MM, Pose, SONAR_MAX_MM, SONAR_POSES, World};
+use host_sim::world::{BODY_LENGTH_MM, Drive, Pose, Rot, SONAR_MAX_MM, SONAR_POSES, Trans, World};
 
 const ARENA: &str = r#"
 experiment = "eb-random"
@@ -140,6 +140,93 @@ fn a_collision_stops_the_robot_and_sets_the_stall_bits() {
     assert!(w.execute(&cmd(90.0, 0)).collided);
     assert!(!w.execute(&cmd(0.0, -500)).collided);
     assert_eq!(w.sense(3).contact, 0);
+}
+
+/// Steps `d` on `w` for `seconds` of simulated time.
+fn drive_for(w: &mut World, d: &mut Drive, seconds: f64) {
+    let ticks = (seconds / w.tick_s()).round() as u32;
+    for _ in 0..ticks {
+        w.step_drive(d);
+    }
+}
+
+#[test]
+fn a_drive_in_position_mode_moves_as_a_whole_command_does() {
+    // HEAD then MOVE at the command's speed end on the pose `execute` reaches, tick for tick
+    // (exact odometry, so that the odometry heading HEAD steers by is the true one).
+    for (turn, forward) in [(90.0, 1000), (-135.0, 400), (30.0, -700), (0.0, 1500)] {
+        let mut whole = world("", OdometryMode::None);
+        let c = cmd(turn, forward);
+        whole.execute(&c);
+        let mut stepped = world("", OdometryMode::None);
+        let mut d = Drive::new();
+        d.rot = Rot::Heading(c.turn as f64 / 65536.0 * std::f64::consts::TAU);
+        drive_for(&mut stepped, &mut d, 10.0);
+        d.rot = Rot::Velocity(0.0);
+        d.trans_max = c.speed_mm_s as f64;
+        d.trans = Trans::Move {
+            left_mm: forward as f64,
+        };
+        drive_for(&mut stepped, &mut d, 10.0);
+        let (a, b) = (whole.pose(), stepped.pose());
+        assert!(
+            (a.x - b.x).abs() < 1e-6 && (a.y - b.y).abs() < 1e-6 && (a.th - b.th).abs() < 1e-9,
+            "turn {turn}, forward {forward}: {a:?} vs {b:?}"
+        );
+        assert_eq!(d.velocity(), (0.0, 0.0));
+    }
+}
+
+#[test]
+fn a_drive_in_velocity_mode_ramps_within_the_limits() {
+    let mut w = world("", OdometryMode::None);
+    let mut d = Drive::new();
+    d.trans = Trans::Velocity(300.0);
+    // 300 mm/s reached after 1 s at 0.3 m/s²: 150 mm, then 300 mm in the next second.
+    drive_for(&mut w, &mut d, 2.0);
+    assert!((d.velocity().0 - 300.0).abs() < 1e-9);
+    assert!((w.pose().x - 5450.0).abs() < 2.0, "{:?}", w.pose());
+    // Above the top speed: clamped to 600 mm/s.
+    d.trans = Trans::Velocity(2000.0);
+    drive_for(&mut w, &mut d, 2.0);
+    assert!((d.velocity().0 - 600.0).abs() < 1e-9);
+    // Stop: 0.6 m/s² down, 1 s.
+    d.stop();
+    drive_for(&mut w, &mut d, 1.05);
+    assert_eq!(d.velocity().0, 0.0);
+    // Turning on the spot at 0.5 rad/s for 2 s after the ramp (0.29 s at 1.74 rad/s²).
+    let th0 = w.pose().th;
+    d.rot = Rot::Velocity(0.5);
+    drive_for(&mut w, &mut d, 2.0);
+    let turned = w.pose().th - th0;
+    let ideal = 0.5 * 2.0 - 0.5 * 0.5 / (2.0 * 1.74);
+    assert!((turned - ideal).abs() < 0.01, "{turned} vs {ideal}");
+    // The odometry resets to the origin and goes on from there.
+    w.reset_odometry();
+    assert_eq!(w.odometry(), (0.0, 0.0, 0.0));
+    d.halt();
+    assert_eq!(d.velocity(), (0.0, 0.0));
+}
+
+#[test]
+fn a_drive_into_a_wall_stalls_and_stays_clear() {
+    let mut w = world("", OdometryMode::None);
+    let mut d = Drive::new();
+    d.trans = Trans::Velocity(600.0);
+    let mut blocked = 0;
+    for _ in 0..2000 {
+        if !w.step_drive(&mut d) {
+            blocked += 1;
+        }
+    }
+    assert!(d.stalled && blocked > 100, "{blocked}");
+    let front = w.pose().x + BODY_LENGTH_MM / 2.0;
+    assert!(front <= 10_000.0 && front > 9_990.0, "front at {front}");
+    // Backing off is free.
+    d.stalled = false;
+    d.trans = Trans::Velocity(-200.0);
+    drive_for(&mut w, &mut d, 1.0);
+    assert!(!d.stalled);
 }
 
 /// Relative odometry error of a 1 m straight run, for many seeds.
