@@ -9,6 +9,7 @@
 //! | [`scenario`] | scenario files (TOML) and their validation |
 //! | [`world`] | arena, P3-AT physics, sonar, odometry error, virtual sensors, battery |
 //! | [`sim`] | one episode: sense, step the brain, act, record |
+//! | [`robot`] | the robot an episode drives: the internal world or one over ARCOS |
 //! | [`link`] | the brain behind a link (QEMU, TCP, serial), over `hil-protocol` |
 //! | [`firmware_log`] | the firmware's defmt log (QEMU's stdout), decoded with the image |
 //! | [`throughput`] | robot steps per second through each link |
@@ -29,6 +30,7 @@ pub mod neuron_trace;
 pub mod outcomes;
 pub mod output;
 pub mod record;
+pub mod robot;
 pub mod scenario;
 pub mod sim;
 pub mod throughput;

@@ -16,6 +16,7 @@ use hil_protocol::Preset;
 
 use crate::link::{Link, LinkError, LinkSpec};
 use crate::record::{ArenaSketch, NeuronSample, ObjectSketch, Recording, StepRecord};
+use crate::robot::{Robot, RobotError};
 use crate::scenario::{Effect, Experiment, Scenario, Shape};
 use crate::world::{World, wrap};
 
@@ -76,6 +77,25 @@ pub struct Episode {
     pub summary: Summary,
 }
 
+/// Why an episode on a robot outside this process stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The brain's link failed.
+    #[error(transparent)]
+    Link(#[from] LinkError),
+    /// The robot failed.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+}
+
+/// A [`RunError`] of an episode on the internal world, which cannot fail, as a [`LinkError`].
+fn link_only(e: RunError) -> LinkError {
+    match e {
+        RunError::Link(e) => e,
+        RunError::Robot(e) => LinkError::Unexpected(e.to_string()),
+    }
+}
+
 /// The brain configuration a scenario asks for (preset plus overrides).
 pub fn brain_config_2(s: &Scenario) -> BrainConfig<2> {
     let mut cfg = match s.experiment {
@@ -122,10 +142,10 @@ fn apply_common(
 /// Runs one episode of a scenario, the brain in-process.
 pub fn run(s: &Scenario, opts: RunOptions) -> Episode {
     let episode = match (s.experiment, opts.arith) {
-        (Experiment::Bsn, Arith::Fixed) => run_with::<Fixed, 4>(s, opts, bsn_config(s), None),
-        (Experiment::Bsn, Arith::F64) => run_with::<f64, 4>(s, opts, bsn_config(s), None),
-        (_, Arith::Fixed) => run_with::<Fixed, 2>(s, opts, brain_config_2(s), None),
-        (_, Arith::F64) => run_with::<f64, 2>(s, opts, brain_config_2(s), None),
+        (Experiment::Bsn, Arith::Fixed) => run_with::<Fixed, 4>(s, opts, bsn_config(s), None, None),
+        (Experiment::Bsn, Arith::F64) => run_with::<f64, 4>(s, opts, bsn_config(s), None, None),
+        (_, Arith::Fixed) => run_with::<Fixed, 2>(s, opts, brain_config_2(s), None, None),
+        (_, Arith::F64) => run_with::<f64, 2>(s, opts, brain_config_2(s), None, None),
     };
     // Without a link nothing can fail.
     episode.unwrap_or_else(|e| unreachable!("in-process episode: {e}"))
@@ -219,8 +239,47 @@ pub fn run_linked(s: &Scenario, seed: u64, link: &mut dyn Link) -> Result<Episod
         neurons: false,
     };
     match preset(s) {
-        Preset::BsnTest => run_with::<Fixed, 4>(s, opts, bsn_config(s), Some(link)),
-        _ => run_with::<Fixed, 2>(s, opts, brain_config_2(s), Some(link)),
+        Preset::BsnTest => run_with::<Fixed, 4>(s, opts, bsn_config(s), Some(link), None),
+        _ => run_with::<Fixed, 2>(s, opts, brain_config_2(s), Some(link), None),
+    }
+    .map_err(link_only)
+}
+
+/// Runs one episode on `robot` (a robot outside this process, e.g. over ARCOS) with the brain
+/// behind `spec`: in-process in `opts.arith`, or behind a link in fixed point with its
+/// in-process twin checking every robot step (see [`run_on_link`]).
+pub fn run_on_robot(
+    s: &Scenario,
+    opts: RunOptions,
+    spec: &LinkSpec,
+    robot: &mut dyn Robot,
+) -> Result<Episode, RunError> {
+    let bsn = s.experiment == Experiment::Bsn;
+    if *spec == LinkSpec::InProcess {
+        return match (bsn, opts.arith) {
+            (true, Arith::Fixed) => run_with::<Fixed, 4>(s, opts, bsn_config(s), None, Some(robot)),
+            (true, Arith::F64) => run_with::<f64, 4>(s, opts, bsn_config(s), None, Some(robot)),
+            (false, Arith::Fixed) => {
+                run_with::<Fixed, 2>(s, opts, brain_config_2(s), None, Some(robot))
+            }
+            (false, Arith::F64) => {
+                run_with::<f64, 2>(s, opts, brain_config_2(s), None, Some(robot))
+            }
+        };
+    }
+    let p = checked_preset(s)?;
+    let mut link = spec
+        .open(p, opts.seed)?
+        .ok_or_else(|| LinkError::Spec("no link to open".into()))?;
+    let opts = RunOptions {
+        arith: Arith::Fixed,
+        neurons: false,
+        ..opts
+    };
+    if bsn {
+        run_with::<Fixed, 4>(s, opts, bsn_config(s), Some(link.as_mut()), Some(robot))
+    } else {
+        run_with::<Fixed, 2>(s, opts, brain_config_2(s), Some(link.as_mut()), Some(robot))
     }
 }
 
@@ -344,9 +403,17 @@ fn run_with<S: Scalar, const N: usize>(
     opts: RunOptions,
     cfg: BrainConfig<N>,
     mut link: Option<&mut dyn Link>,
-) -> Result<Episode, LinkError> {
+    robot: Option<&mut dyn Robot>,
+) -> Result<Episode, RunError> {
     let mut mismatches = 0u32;
-    let mut world = World::new(s, opts.seed);
+    let mut internal;
+    let robot: &mut dyn Robot = match robot {
+        Some(r) => r,
+        None => {
+            internal = World::new(s, opts.seed);
+            &mut internal
+        }
+    };
     let mut brain = Brain::<S, N>::new(&cfg, opts.seed);
     let mut rec = NeuronRecorder {
         on: opts.neurons,
@@ -359,8 +426,8 @@ fn run_with<S: Scalar, const N: usize>(
     let mut at_home_steps = 0;
     let mut homing_seen = false;
     for step in 1..=s.robot_steps {
-        let frame = world.sense(step);
-        let pose = world.pose();
+        let frame = robot.sense(step)?;
+        let pose = robot.world().pose();
         rec.robot_step = step;
         rec.first = rec.samples.len();
         rec.bsn_index = 0;
@@ -374,12 +441,14 @@ fn run_with<S: Scalar, const N: usize>(
             }
             None => out.command,
         };
-        let (tx, ty) = world.true_in_odometry_frame();
+        let (tx, ty) = robot.world().true_in_odometry_frame();
         let eb = brain.eb();
         let (ex, ey) = eb.position();
         let unit = brain_core::eb::UNIT_MM as f64;
-        let (ewx, ewy) = world.odometry_to_world(ex.to_f64() * unit, ey.to_f64() * unit);
-        let exec = world.execute(&cmd);
+        let (ewx, ewy) = robot
+            .world()
+            .odometry_to_world(ex.to_f64() * unit, ey.to_f64() * unit);
+        let exec = robot.execute(&cmd)?;
         let q16 = |v: i32| v as f64 / 65536.0;
         steps.push(StepRecord {
             step,
@@ -428,6 +497,7 @@ fn run_with<S: Scalar, const N: usize>(
         }
     }
 
+    let world = robot.world();
     let reported_targets = brain
         .report()
         .iter()
@@ -454,14 +524,14 @@ fn run_with<S: Scalar, const N: usize>(
         .collect();
     let home_radius = cfg.motion.home_radius_mm as f64;
     let recording = Recording {
-        arena: sketch(s, &world, home_radius, cfg.pb.range_mm as f64),
+        arena: sketch(s, world, home_radius, cfg.pb.range_mm as f64),
         steps,
         neurons: rec.samples,
         reported_targets,
         watched_pvs,
     };
     let (mut outcomes, mut metrics) =
-        crate::outcomes::judge(s, &recording, &brain, &world, home_radius);
+        crate::outcomes::judge(s, &recording, &brain, world, home_radius);
     if let Some(l) = link {
         let remote = l.report()?;
         outcomes.insert(
@@ -478,6 +548,7 @@ fn run_with<S: Scalar, const N: usize>(
             (u64::from(st.decoded.errors()) + st.rejected_by_core + st.stale) as f64,
         );
     }
+    metrics.extend(robot.metrics());
     let summary = Summary {
         scenario: s.experiment.name().into(),
         seed: opts.seed,
