@@ -552,7 +552,9 @@ impl World {
 
     /// One physics tick of a [`Drive`]: its channels' next velocities within its limits, then
     /// the motion. Returns false when the tick would collide: it is not taken, the robot stands
-    /// (both velocities 0) and [`Drive::stalled`] is set; the channels keep their targets. The
+    /// (both velocities 0) and [`Drive::stalled`] is set; a position target ([`Trans::Move`],
+    /// [`Rot::Heading`]) is given up (velocity 0), as a blocked command ends in
+    /// [`World::execute`], while a velocity target is kept: the robot goes on pushing. The
     /// battery drains per millimetre driven (not per robot step: that is the episode's).
     ///
     /// The position modes follow [`World::execute`]'s profiles tick for tick: a
@@ -609,6 +611,14 @@ impl World {
             d.v = 0.0;
             d.w = 0.0;
             d.stalled = true;
+            // A position target is given up, as a blocked command ends in `execute`; a
+            // velocity target is kept (the robot goes on pushing).
+            if matches!(d.trans, Trans::Move { .. }) {
+                d.trans = Trans::Velocity(0.0);
+            }
+            if matches!(d.rot, Rot::Heading(_)) {
+                d.rot = Rot::Velocity(0.0);
+            }
             return false;
         }
         if let Trans::Move { left_mm } = &mut d.trans {

@@ -227,6 +227,12 @@ fn a_drive_into_a_wall_stalls_and_stays_clear() {
     d.trans = Trans::Velocity(-200.0);
     drive_for(&mut w, &mut d, 1.0);
     assert!(!d.stalled);
+    // A MOVE into the wall is given up at the first blocked tick, as a command is.
+    d.trans = Trans::Move { left_mm: 2000.0 };
+    drive_for(&mut w, &mut d, 5.0);
+    assert!(d.stalled);
+    assert_eq!(d.trans, Trans::Velocity(0.0));
+    assert_eq!(d.velocity(), (0.0, 0.0));
 }
 
 /// Relative odometry error of a 1 m straight run, for many seeds.
