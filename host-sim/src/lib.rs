@@ -9,8 +9,9 @@
 //! | [`scenario`] | scenario files (TOML) and their validation |
 //! | [`world`] | arena, P3-AT physics, sonar, odometry error, virtual sensors, battery |
 //! | [`sim`] | one episode: sense, step the brain, act, record |
-//! | [`robot`] | the robot an episode drives |
+//! | [`robot`] | the robot an episode drives: the internal world or one over ARCOS |
 //! | [`arcos_server`] | the world served over ARCOS (`host-sim serve`), as MobileSim does |
+//! | [`arcos_client`] | a robot over ARCOS (`--robot arcos:…`): MobileSim, AMRISim, a P3-AT |
 //! | [`link`] | the brain behind a link (QEMU, TCP, serial), over `hil-protocol` |
 //! | [`firmware_log`] | the firmware's defmt log (QEMU's stdout), decoded with the image |
 //! | [`throughput`] | robot steps per second through each link |
@@ -23,6 +24,7 @@
 //! | [`neuron_trace`] | one neuron under a current protocol, for comparison with other simulators |
 
 pub mod accuracy;
+pub mod arcos_client;
 pub mod arcos_server;
 pub mod batch;
 pub mod figures;
