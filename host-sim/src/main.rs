@@ -13,6 +13,7 @@ macro_rules! say {
         let _ = writeln!(std::io::stdout(), $($arg)*);
     }};
 }
+use host_sim::arcos_client::{ArcosOptions, ArcosRobot, RobotSpec};
 use host_sim::batch::{run_batch, write_batch};
 use host_sim::link::LinkSpec;
 use host_sim::output::write_run;
@@ -56,6 +57,36 @@ enum Command {
         /// (raw) and OUT/firmware.log (decoded).
         #[arg(long, default_value = "inproc", value_parser = parse_link)]
         link: LinkSpec,
+        /// The robot: `sim` (the internal P3-AT model); `arcos:tcp:HOST:PORT` (an ARCOS server:
+        /// MobileSim or AMRISim on port 8101, `host-sim serve`); `arcos:serial:PATH[@BAUD]` (a
+        /// P3-AT on a serial port, 9600 baud by default). An ARCOS robot must start at the
+        /// scenario's home; odor, punishment, reward and vision are computed here from the
+        /// pose it reports.
+        #[arg(long, default_value = "sim", value_parser = parse_robot)]
+        robot: RobotSpec,
+        /// Robot seconds per wall-clock second of a time-scaled ARCOS server (its own
+        /// `--time-scale`); 1 for MobileSim and real robots.
+        #[arg(long, default_value_t = 1.0, value_parser = parse_time_scale)]
+        time_scale: f64,
+    },
+    /// Serve the scenario's P3-AT over ARCOS, the Pioneer's own protocol, as MobileSim does:
+    /// any ARIA program (or `run --robot arcos:tcp:…`) can connect and drive it. One client at
+    /// a time, a fresh robot for each.
+    Serve {
+        /// The scenario file: arena, objects, robot.
+        scenario: PathBuf,
+        /// Address to listen on (port 0: any free port, printed).
+        #[arg(long, default_value = "127.0.0.1:8101")]
+        arcos: String,
+        /// Simulated seconds per wall-clock second (SIPs every 100 ms / X, physics in step).
+        #[arg(long, default_value_t = 1.0, value_parser = parse_time_scale)]
+        time_scale: f64,
+        /// Seed of each session's world (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Exit after this many sessions (default: serve until killed).
+        #[arg(long)]
+        sessions: Option<usize>,
     },
     /// Run many seeds in parallel and write success rates and means.
     Batch {
@@ -184,6 +215,17 @@ fn parse_link(s: &str) -> Result<LinkSpec, String> {
     s.parse()
 }
 
+fn parse_robot(s: &str) -> Result<RobotSpec, String> {
+    s.parse()
+}
+
+fn parse_time_scale(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("{s:?} is not a positive number")),
+    }
+}
+
 fn parse_seeds(s: &str) -> Result<(u64, u64), String> {
     let (a, b) = s
         .split_once("..")
@@ -221,6 +263,8 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             arith,
             no_neurons,
             link,
+            robot,
+            time_scale,
         } => {
             let s = Scenario::load(&scenario)?;
             let mut opts = RunOptions {
@@ -230,7 +274,16 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             };
             // With the firmware: its raw defmt log, decoded with the image after the run.
             let mut firmware_log = None;
+            if robot != RobotSpec::Sim && link != LinkSpec::InProcess && arith != Arith::Fixed {
+                return Err("the firmware computes in fixed point: --arith fixed".into());
+            }
             let ep = match link {
+                _ if robot != RobotSpec::Sim => {
+                    if link != LinkSpec::InProcess {
+                        opts.neurons = false;
+                    }
+                    run_on_arcos(&s, opts, &link, &robot, time_scale)?
+                }
                 LinkSpec::InProcess => run(&s, opts),
                 remote => {
                     if arith != Arith::Fixed {
@@ -446,7 +499,72 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(())
         }
+        Command::Serve {
+            scenario,
+            arcos,
+            time_scale,
+            seed,
+            sessions,
+        } => serve(&scenario, &arcos, time_scale, seed, sessions),
     }
+}
+
+/// An episode on a robot over ARCOS; Ctrl-C stops the robot and closes the connection.
+fn run_on_arcos(
+    s: &Scenario,
+    opts: RunOptions,
+    link: &LinkSpec,
+    spec: &RobotSpec,
+    time_scale: f64,
+) -> Result<host_sim::sim::Episode, Box<dyn std::error::Error>> {
+    let interrupt = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = std::sync::Arc::clone(&interrupt);
+    ctrlc::set_handler(move || {
+        if flag.swap(true, std::sync::atomic::Ordering::Relaxed) {
+            // A second Ctrl-C: the client did not get to it, leave now.
+            std::process::exit(130);
+        }
+    })?;
+    let mut robot = ArcosRobot::connect(
+        spec,
+        s,
+        opts.seed,
+        ArcosOptions {
+            time_scale,
+            interrupt: Some(interrupt),
+        },
+    )?;
+    let ep = host_sim::sim::run_on_robot(s, opts, link, &mut robot);
+    robot.close();
+    Ok(ep?)
+}
+
+/// `host-sim serve`: the scenario's world over ARCOS until killed (or `--sessions` done).
+fn serve(
+    scenario: &Path,
+    addr: &str,
+    time_scale: f64,
+    seed: Option<u64>,
+    sessions: Option<usize>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    use host_sim::arcos_server::{ArcosServer, ServerOptions};
+    let s = Scenario::load(scenario)?;
+    let opts = ServerOptions {
+        time_scale,
+        seed: seed.unwrap_or(s.seed),
+        max_sessions: sessions,
+    };
+    let server =
+        ArcosServer::bind(addr, s, opts).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+    say!(
+        "host-sim serve: {} over ARCOS on {} (time scale {time_scale}, seed {})",
+        scenario.display(),
+        server.local_addr()?,
+        opts.seed
+    );
+    let reports = server.serve()?;
+    say!("served {} sessions", reports.len());
+    Ok(())
 }
 
 fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
