@@ -6,8 +6,9 @@
 //!
 //! # A session
 //! - One client at a time, each with a fresh robot (a new [`World`] of the scenario, at home,
-//!   odometry at 0, motors disabled, sonar on); a client that connects while another is served
-//!   is told nothing and closed at once (logged).
+//!   odometry at 0, motors disabled, sonar on). A client that connects while another is served
+//!   waits up to [`WAIT_FOR_TURN`] (one that came as the last was closing is served next),
+//!   then is closed unanswered (logged).
 //! - Handshake: SYNC0 and SYNC1 are echoed, SYNC2 is answered with the robot's name
 //!   ([`ROBOT_NAME`]), class `Pioneer` and subclass `p3at`. A SYNC out of sequence is answered
 //!   with its own number and the handshake follows the client (AMRISim's default).
@@ -51,6 +52,7 @@
 //! arguments and commands out of place are counted ([`SessionReport`]) and logged to stderr
 //! (the first [`LOGGED_FAULTS`] of a session, then counted only); the session goes on.
 
+use std::collections::VecDeque;
 use std::io::{self, Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream, ToSocketAddrs};
 use std::sync::Arc;
@@ -81,6 +83,11 @@ pub const BATTERY_FULL_V: f64 = 13.0;
 pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(10);
 /// A client that sends nothing for this long (wall clock) is dropped.
 pub const CLIENT_TIMEOUT: Duration = Duration::from_secs(60);
+/// A client that connects while another is served waits this long (wall clock) for its
+/// turn, then is closed: one that came as the last one was closing is served next.
+pub const WAIT_FOR_TURN: Duration = Duration::from_secs(1);
+/// Clients that may wait for their turn at once; more are closed at once.
+pub const MAX_WAITING: usize = 4;
 /// Faults logged per session; later ones are only counted.
 pub const LOGGED_FAULTS: u32 = 20;
 /// Commands ARCOS knows that the server accepts and ignores (sonar polling order, sounds,
@@ -256,12 +263,17 @@ impl ArcosServer {
     /// are done; returns what each session saw.
     pub fn serve(&self) -> io::Result<Vec<SessionReport>> {
         let mut reports = Vec::new();
+        let mut waiting = VecDeque::new();
         while !self.stop.load(Ordering::Relaxed)
             && self.opts.max_sessions.is_none_or(|n| reports.len() < n)
         {
-            match self.listener.accept() {
+            let next = match waiting.pop_front() {
+                Some(Waiting { stream, peer, .. }) => Ok((stream, peer)),
+                None => self.listener.accept(),
+            };
+            match next {
                 Ok((stream, peer)) => {
-                    let report = self.session(stream, peer);
+                    let report = self.session(stream, peer, &mut waiting);
                     log(
                         &report.peer,
                         &format!(
@@ -296,12 +308,18 @@ impl ArcosServer {
     }
 
     /// One session with a fresh world.
-    fn session(&self, stream: TcpStream, peer: SocketAddr) -> SessionReport {
+    fn session(
+        &self,
+        stream: TcpStream,
+        peer: SocketAddr,
+        waiting: &mut VecDeque<Waiting>,
+    ) -> SessionReport {
         let peer = peer.to_string();
         log(&peer, "client connected");
         let mut s = Session::new(
             stream,
             &self.listener,
+            waiting,
             World::new(&self.scenario, self.opts.seed),
             self.opts.time_scale,
             &self.stop,
@@ -324,6 +342,13 @@ fn log(peer: &str, message: &str) {
     eprintln!("arcos-server: {peer}: {message}");
 }
 
+/// A client waiting for its turn.
+struct Waiting {
+    stream: TcpStream,
+    peer: SocketAddr,
+    since: Instant,
+}
+
 /// What the reader thread passes on.
 enum Input {
     /// Bytes from the client, and when they came.
@@ -336,6 +361,7 @@ enum Input {
 struct Session<'a> {
     stream: TcpStream,
     listener: &'a TcpListener,
+    waiting: &'a mut VecDeque<Waiting>,
     stop: &'a AtomicBool,
     world: World,
     drive: Drive,
@@ -367,6 +393,7 @@ impl<'a> Session<'a> {
     fn new(
         stream: TcpStream,
         listener: &'a TcpListener,
+        waiting: &'a mut VecDeque<Waiting>,
         world: World,
         scale: f64,
         stop: &'a AtomicBool,
@@ -376,6 +403,7 @@ impl<'a> Session<'a> {
         Session {
             stream,
             listener,
+            waiting,
             stop,
             world,
             drive: Drive::new(),
@@ -511,7 +539,7 @@ impl<'a> Session<'a> {
                 self.log("the client is silent: closing");
                 return SessionEnd::Silent;
             }
-            self.refuse_waiting_clients();
+            self.queue_waiting_clients();
             let wait_s = if self.open {
                 self.next_sip as f64 * SIP_CYCLE_S - self.now_s()
             } else {
@@ -550,15 +578,35 @@ impl<'a> Session<'a> {
         }
     }
 
-    /// Closes connections that arrive while this session runs.
-    fn refuse_waiting_clients(&mut self) {
+    /// Clients that connect while this session runs wait for their turn for
+    /// [`WAIT_FOR_TURN`] (at most [`MAX_WAITING`] of them), then are closed.
+    fn queue_waiting_clients(&mut self) {
         while let Ok((stream, peer)) = self.listener.accept() {
-            self.report.refused_clients += 1;
-            self.log(&format!(
-                "refused {peer}: one client at a time, this one is being served"
-            ));
-            drop(stream);
+            if self.waiting.len() < MAX_WAITING {
+                self.waiting.push_back(Waiting {
+                    stream,
+                    peer,
+                    since: Instant::now(),
+                });
+            } else {
+                self.refuse(peer);
+            }
         }
+        while let Some(w) = self.waiting.front() {
+            if w.since.elapsed() < WAIT_FOR_TURN {
+                break;
+            }
+            if let Some(w) = self.waiting.pop_front() {
+                self.refuse(w.peer);
+            }
+        }
+    }
+
+    fn refuse(&mut self, peer: SocketAddr) {
+        self.report.refused_clients += 1;
+        self.log(&format!(
+            "refused {peer}: one client at a time, this one is being served"
+        ));
     }
 
     /// Feeds one byte, received at simulated time `t`, to the decoder and handles a completed
