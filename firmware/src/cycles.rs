@@ -2,9 +2,10 @@
 //! defmt (one line per robot step, after the step, outside the timed parts).
 //!
 //! Under QEMU with `-icount shift=0` every instruction advances the virtual clock by 1 ns, so
-//! at the 50 MHz core clock of this feature (see `board::init`) one SysTick tick is 20
-//! instructions: `instructions = ticks * 1e9 / SYSTICK_HZ`. At boot the feature logs the
-//! ticks of a loop of a known number of instructions, which checks that factor. `cargo xtask
+//! one SysTick tick is `1e9 / f_core` instructions: 20 on the LM3S6965 at the 50 MHz core
+//! clock of this feature (see `board::init`), 5.95 on QEMU's `netduinoplus2`, whose STM32F405
+//! runs at a fixed 168 MHz. At boot the feature logs the ticks of a loop of a known number of
+//! instructions and the clock (`board::systick_hz`), which checks that factor. `cargo xtask
 //! perf` runs a rescue episode on such an image and turns the lines into the table of
 //! docs/decisions/0010-instruction-counts.md.
 //!
@@ -124,6 +125,6 @@ pub fn calibrate() {
         "cycles: calibration {=u32} instructions in {=u32} ticks at {=u32} Hz",
         2 * ITERATIONS,
         ticks,
-        board::SYSTICK_HZ
+        board::systick_hz()
     );
 }

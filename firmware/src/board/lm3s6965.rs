@@ -209,34 +209,10 @@ fn init_pll_50mhz() {
     write(RCC, rcc & !BYPASS);
 }
 
-/// SysTick's counter now (24 bits, counting down at [`SYSTICK_HZ`]): the timestamps of the
-/// `cycles` feature. The ticks from `a` to a later `b` are `a.wrapping_sub(b) & (2^24 - 1)`.
+/// SysTick's clock (Hz): [`SYSTICK_HZ`], for the `cycles` feature's calibration line.
 #[cfg(feature = "cycles")]
-pub fn ticks() -> u32 {
-    SYST::get_current()
-}
-
-/// SysTick's counter mask (24 bits).
-#[cfg(feature = "cycles")]
-pub const TICKS_MASK: u32 = SYSTICK_MASK;
-
-/// Runs a loop of exactly `2 * iterations` instructions (`subs`, `bne`) and returns the
-/// SysTick ticks it took: the calibration of ticks against instructions under QEMU's icount.
-#[cfg(feature = "cycles")]
-pub fn calibration_loop(iterations: u32) -> u32 {
-    let start = ticks();
-    // SAFETY: a register-only countdown loop; no memory, no stack, no flags beyond the
-    // condition codes (clobbered by default).
-    unsafe {
-        core::arch::asm!(
-            "2:",
-            "subs {n}, #1",
-            "bne 2b",
-            n = inout(reg) iterations.max(1) => _,
-            options(nomem, nostack),
-        );
-    }
-    start.wrapping_sub(ticks()) & SYSTICK_MASK
+pub fn systick_hz() -> u32 {
+    SYSTICK_HZ
 }
 
 fn init_uart() {

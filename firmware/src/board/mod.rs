@@ -17,10 +17,10 @@
 mod lm3s6965;
 #[cfg(all(feature = "lm3s6965", feature = "defmt"))]
 pub use self::lm3s6965::last_ms;
+#[cfg(all(feature = "lm3s6965", feature = "cycles"))]
+pub use self::lm3s6965::systick_hz;
 #[cfg(feature = "lm3s6965")]
 pub use self::lm3s6965::{Clock, init, panic_stop, read_byte, write_all};
-#[cfg(all(feature = "lm3s6965", feature = "cycles"))]
-pub use self::lm3s6965::{SYSTICK_HZ, TICKS_MASK, calibration_loop, ticks};
 
 // With both boards on, only the `compile_error!` below is reported.
 #[cfg(all(feature = "stm32f405", not(feature = "lm3s6965")))]
@@ -28,8 +28,17 @@ pub use self::lm3s6965::{SYSTICK_HZ, TICKS_MASK, calibration_loop, ticks};
 mod stm32f405;
 #[cfg(all(feature = "stm32f405", not(feature = "lm3s6965"), feature = "defmt"))]
 pub use self::stm32f405::last_ms;
+#[cfg(all(feature = "stm32f405", not(feature = "lm3s6965"), feature = "cycles"))]
+pub use self::stm32f405::systick_hz;
 #[cfg(all(feature = "stm32f405", not(feature = "lm3s6965")))]
 pub use self::stm32f405::{Clock, init, panic_stop, read_byte, write_all};
+
+// The `cycles` feature's SysTick timestamps and calibration loop (inline assembly).
+#[cfg(feature = "cycles")]
+#[allow(unsafe_code)]
+mod systick;
+#[cfg(feature = "cycles")]
+pub use self::systick::{TICKS_MASK, calibration_loop, ticks};
 
 #[cfg(not(any(feature = "lm3s6965", feature = "stm32f405")))]
 compile_error!(

@@ -167,6 +167,14 @@ impl Clock {
     }
 }
 
+/// SysTick's clock (Hz), as [`init`] found it: [`QEMU_SYSCLK_HZ`] under QEMU, [`HSI_HZ`] on
+/// silicon. For the `cycles` feature: under QEMU's `-icount shift=0` one tick is
+/// 1e9 / 168e6 ≈ 5.95 instructions; on silicon a tick is a core cycle.
+#[cfg(feature = "cycles")]
+pub fn systick_hz() -> u32 {
+    TICKS_PER_MS.load(Ordering::Relaxed) * 1000
+}
+
 /// The time of the last [`Clock::now_ms`] reading (ms): the timestamp of log lines, which
 /// need it without a `&mut Clock`.
 #[cfg(feature = "defmt")]
