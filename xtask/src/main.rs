@@ -10,7 +10,8 @@
 //! - `size`: build the firmware and print its flash, static RAM and stack high-water mark
 //!   (measured in a rescue episode under QEMU) against the budgets; fails when over.
 //! - `perf`: build the firmware with instruction counting (`cycles`) for the `Fixed`, `f64`
-//!   and `f32` brains, run the rescue episode on each under QEMU with `-icount shift=0` and
+//!   and `f32` brains (Cortex-M3) and the `Fixed` brain on the STM32F405 (Cortex-M4F), run
+//!   the rescue episode on each under QEMU with `-icount shift=0` and
 //!   print (and write to `runs/perf/perf.md`) the instructions per robot step, by part. Not
 //!   part of `test`.
 //! - `fuzz [SECONDS]`: the `hil-protocol` decoder fuzz target (`hil-protocol/fuzz`) under
@@ -79,7 +80,7 @@ fn usage() -> &'static str {
        test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU\n  \
        firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb, netduinoplus2)\n  \
        size       firmware flash, static RAM and stack high-water mark against the budgets\n  \
-       perf       instructions per robot step on the firmware under QEMU: fixed, f64, f32\n  \
+       perf       instructions per robot step on the firmware under QEMU: fixed, f64, f32; M4 fixed\n  \
        fuzz [S]   fuzz the hil-protocol frame decoder for S seconds (default 30)"
 }
 
@@ -333,10 +334,10 @@ fn size() -> Result<(), String> {
     size_report()
 }
 
-/// Builds the `cycles` images of the three scalars (copied aside), then the default image
-/// again, and measures them (`perf.rs`).
+/// Builds the `cycles` images of the three scalars and the STM32F405 `cycles` image (copied
+/// aside), then the default images again, and measures them (`perf.rs`).
 fn perf() -> Result<(), String> {
-    ensure_targets(&[FIRMWARE_TARGET])?;
+    ensure_targets(&[FIRMWARE_TARGET, STM32_TARGET])?;
     qemu_available()?;
     let variants: [(&'static str, &str); 3] = [
         ("fixed", "cycles"),
@@ -354,7 +355,30 @@ fn perf() -> Result<(), String> {
             .map_err(|e| format!("copying the {name} image to {}: {e}", image.display()))?;
         images.push((name, image));
     }
-    // `flybrain-firmware` stays the default build.
+    // The STM32F405 image with `cycles` (fixed point), copied aside as well.
+    let m4_args = [
+        "--release",
+        "--no-default-features",
+        "--features",
+        "stm32f405,cycles",
+        "--target",
+        STM32_TARGET,
+    ];
+    run(
+        "firmware: cargo build (stm32f405, cycles, thumbv7em-none-eabihf)",
+        firmware_cargo().arg("build").args(m4_args),
+    )?;
+    let m4_built = root().join(format!(
+        "firmware/target/{STM32_TARGET}/release/flybrain-firmware"
+    ));
+    let m4_image = m4_built.with_file_name("flybrain-firmware-perf-m4-fixed");
+    std::fs::copy(&m4_built, &m4_image)
+        .map_err(|e| format!("copying the M4 image to {}: {e}", m4_image.display()))?;
+    // `flybrain-firmware` stays the default build, on both targets.
+    run(
+        "firmware: cargo build (stm32f405, thumbv7em-none-eabihf)",
+        firmware_cargo().arg("build").args(STM32_ARGS),
+    )?;
     run(
         "firmware: cargo build --release",
         firmware_cargo().args(["build", "--release"]),
@@ -365,6 +389,7 @@ fn perf() -> Result<(), String> {
             (images[1].0, images[1].1.as_path()),
             (images[2].0, images[2].1.as_path()),
         ],
+        ("M4 fixed", m4_image.as_path()),
         &root().join("scenarios/rescue.toml"),
         &root().join("runs/perf/perf.md"),
     )

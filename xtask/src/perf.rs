@@ -1,11 +1,12 @@
 //! `cargo xtask perf`: instructions per robot step of the rescue brain on the firmware under
-//! QEMU, by part, for the `Fixed`, `f64` and `f32` brains.
+//! QEMU, by part, for the `Fixed`, `f64` and `f32` brains on the Cortex-M3 (LM3S6965,
+//! `lm3s6965evb`), and for the `Fixed` brain on the Cortex-M4F (STM32F405, `netduinoplus2`).
 //!
 //! Each image is built with the firmware's `cycles` feature (and `scalar-f64` / `scalar-f32`)
 //! and runs the rescue episode (its default seed) under `qemu-system-arm -icount
 //! shift=0,align=off,sleep=off`, where every guest instruction advances the virtual clock by
-//! 1 ns. The firmware logs the SysTick ticks (core clock, 50 MHz in that feature) of every
-//! robot step's parts over defmt; this command decodes the log with the image and converts
+//! 1 ns. The firmware logs the SysTick ticks (core clock: 50 MHz on the LM3S6965 in that
+//! feature, QEMU's fixed 168 MHz on the STM32F405) of every robot step's parts over defmt; this command decodes the log with the image and converts
 //! ticks to instructions (`ticks * 1e9 / f_core`), checked against the firmware's boot
 //! calibration loop of a known instruction count. See
 //! docs/decisions/0010-instruction-counts.md.
@@ -14,6 +15,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use brain_core::{Fixed, Scalar};
+use host_sim::link::QemuMachine;
 use host_sim::scenario::Scenario;
 
 use crate::size::{Episode, Qemu, bytes, episode, static_size};
@@ -44,6 +46,7 @@ const FIELDS: [(&str, &str); 10] = [
 /// One scalar's measurement.
 struct Measured {
     name: &'static str,
+    machine: QemuMachine,
     /// Per robot step, the instructions of each row of [`rows`].
     steps: Vec<[f64; ROWS]>,
     /// Instructions per SysTick tick from the firmware's calibration loop.
@@ -94,18 +97,20 @@ fn parse_calibration(line: &str) -> Option<(u64, u64, u64)> {
 
 fn measure<S: Scalar>(
     name: &'static str,
+    machine: QemuMachine,
     image: &Path,
     scenario: &Scenario,
 ) -> Result<Measured, String> {
     let log_dir = std::env::temp_dir().join(format!("flybrain-perf-{}", std::process::id()));
     std::fs::create_dir_all(&log_dir).map_err(|e| format!("{}: {e}", log_dir.display()))?;
-    let raw = log_dir.join(format!("{name}.defmt"));
+    let raw = log_dir.join(format!("{}.defmt", name.replace(' ', "-")));
     println!(
-        "xtask: {name}: rescue episode under QEMU with {}",
+        "xtask: {name}: rescue episode under QEMU ({}) with {}",
+        machine.args().join(" "),
         ICOUNT.join(" ")
     );
     let started = std::time::Instant::now();
-    let mut q = Qemu::start_with(image, &ICOUNT, Some(&raw), true)?;
+    let mut q = Qemu::start_with(image, machine, &ICOUNT, Some(&raw), true)?;
     let run = episode::<S>(&mut q, scenario)?;
     let stops = q.stops;
     q.quit()?;
@@ -141,13 +146,17 @@ fn measure<S: Scalar>(
     }
     let st = static_size(image)?;
     println!(
-        "xtask: {name}: {} robot steps in {:.1} s, {} differing from the in-process Brain<{name}>",
+        "xtask: {name}: {} robot steps in {:.1} s, {} differing from the in-process twin; \
+         {:.3} instructions per tick (clock {:.3})",
         run.robot_steps,
         started.elapsed().as_secs_f64(),
-        run.mismatches
+        run.mismatches,
+        per_tick_measured,
+        per_tick
     );
     Ok(Measured {
         name,
+        machine,
         steps,
         per_tick_measured,
         per_tick,
@@ -175,7 +184,42 @@ fn n(x: f64) -> String {
     }
 }
 
-fn table(all: &[Measured], machine: &str) -> String {
+/// The table of the Cortex-M4 (`m4`, fixed point) beside the Cortex-M3 (`m3`, fixed point),
+/// with their ratio per part.
+fn m4_table(m3: &Measured, m4: &Measured) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "Fixed point on the Cortex-M4F (STM32F405 image, `qemu-system-arm {} {}`) beside \
+         the Cortex-M3 (LM3S6965 image, `lm3s6965evb`), instructions per robot step:\n",
+        m4.machine.args().join(" "),
+        ICOUNT.join(" ")
+    );
+    let _ = writeln!(
+        t,
+        "| part | M3 fixed mean | M3 fixed max | M4 fixed mean | M4 fixed max | M4 / M3 |"
+    );
+    let _ = writeln!(t, "|---|---:|---:|---:|---:|---:|");
+    for (row, name) in row_names().iter().enumerate() {
+        let (a, b) = (mean(m3, row), mean(m4, row));
+        let ratio = if a >= 1.0 {
+            format!("{:.2}", b / a)
+        } else {
+            "–".into()
+        };
+        let _ = writeln!(
+            t,
+            "| {name} | {} | {} | {} | {} | {ratio} |",
+            n(a),
+            n(max(m3, row)),
+            n(b),
+            n(max(m4, row))
+        );
+    }
+    t
+}
+
+fn table(all: &[Measured], m4: &Measured, machine: &str) -> String {
     let fixed = &all[0];
     let mut t = String::new();
     let _ = writeln!(
@@ -216,10 +260,10 @@ fn table(all: &[Measured], machine: &str) -> String {
         "| image | flash (B) | static RAM (B) | robot steps | differing from the in-process twin | fail-safe stops | instructions per tick: clock / calibration |"
     );
     let _ = writeln!(t, "|---|---:|---:|---:|---:|---:|---:|");
-    for m in all {
+    for m in all.iter().chain([m4]) {
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {} | {:.0} / {:.2} |",
+            "| {} | {} | {} | {} | {} | {} | {:.2} / {:.2} |",
             m.name,
             bytes(m.flash),
             bytes(m.static_ram),
@@ -251,11 +295,13 @@ fn table(all: &[Measured], machine: &str) -> String {
             if r >= RATIO_GOAL { "met" } else { "not met" }
         );
     }
+    let _ = writeln!(t, "\n{}", m4_table(fixed, m4));
     let _ = writeln!(
         t,
-        "\nResolution: one SysTick tick = {:.0} instructions (50 MHz core clock); the parts \
-         include the counter reads at their boundaries. Host: {machine}.",
-        fixed.per_tick
+        "Resolution: one SysTick tick = {:.0} instructions on the Cortex-M3 (50 MHz core \
+         clock), {:.2} on the Cortex-M4 (168 MHz); the parts include the counter reads at \
+         their boundaries. Host: {machine}.",
+        fixed.per_tick, m4.per_tick
     );
     t
 }
@@ -273,9 +319,11 @@ fn machine() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// Measures the three images and prints and writes the table to `out`.
+/// Measures the three Cortex-M3 images and the Cortex-M4 one (`m4`, fixed point) and prints
+/// and writes the tables to `out`.
 pub fn report(
     images: &[(&'static str, &Path); 3],
+    m4: (&'static str, &Path),
     scenario: &Path,
     out: &Path,
 ) -> Result<(), String> {
@@ -286,18 +334,23 @@ pub fn report(
             scenario.display()
         ));
     }
-    let fixed = measure::<Fixed>(images[0].0, images[0].1, &s)?;
-    if let Some(step) = fixed.run.first_mismatch {
-        return Err(format!(
-            "fixed: robot step {step}: the firmware's state differs from the in-process brain's"
-        ));
+    let m3 = QemuMachine::Lm3s6965evb;
+    let fixed = measure::<Fixed>(images[0].0, m3, images[0].1, &s)?;
+    let m4 = measure::<Fixed>(m4.0, QemuMachine::Netduinoplus2, m4.1, &s)?;
+    for m in [&fixed, &m4] {
+        if let Some(step) = m.run.first_mismatch {
+            return Err(format!(
+                "{}: robot step {step}: the firmware's state differs from the in-process brain's",
+                m.name
+            ));
+        }
     }
     let all = [
         fixed,
-        measure::<f64>(images[1].0, images[1].1, &s)?,
-        measure::<f32>(images[2].0, images[2].1, &s)?,
+        measure::<f64>(images[1].0, m3, images[1].1, &s)?,
+        measure::<f32>(images[2].0, m3, images[2].1, &s)?,
     ];
-    let t = table(&all, &machine());
+    let t = table(&all, &m4, &machine());
     println!("\n{t}");
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;

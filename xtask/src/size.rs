@@ -19,6 +19,7 @@ use hil_protocol::{
     CoreMsg, DELIMITER, FrameDecoder, HostMsg, MAX_FRAME, PROTOCOL_VERSION, Preset, QueryKind,
     SCHEMA, check_hello_ack, encode,
 };
+use host_sim::link::QemuMachine;
 use host_sim::scenario::Scenario;
 use host_sim::world::World;
 
@@ -163,15 +164,20 @@ fn connect(path: &Path, child: &mut Child) -> Result<UnixStream, String> {
 
 impl Qemu {
     fn start(image: &Path) -> Result<Qemu, String> {
-        Qemu::start_with(image, &[], None, false)
+        Qemu::start_with(image, QemuMachine::Lm3s6965evb, &[], None, false)
     }
 
     /// QEMU with `extra` arguments, its stdout (the firmware's defmt log) into `stdout` if
     /// given; with `skip_stops`, a `CoreMsg::Stop` while waiting for an answer is counted and
     /// skipped, as a host does (under `-icount ... sleep=off` the guest's clock runs at the
     /// emulation's speed, so the fail-safe may fire while the host computes).
+    ///
+    /// On [`QemuMachine::Netduinoplus2`] it waits a while after connecting: the STM32's
+    /// USART drops bytes that arrive before the firmware has enabled it (host-sim's link
+    /// waits too).
     pub(crate) fn start_with(
         image: &Path,
+        machine: QemuMachine,
         extra: &[&str],
         stdout: Option<&Path>,
         skip_stops: bool,
@@ -190,7 +196,8 @@ impl Qemu {
         let monitor = dir.join("monitor.sock");
         // As host-sim starts it, plus the monitor on a socket of its own.
         let mut child = Command::new("qemu-system-arm")
-            .args(["-cpu", "cortex-m3", "-machine", "lm3s6965evb", "-nographic"])
+            .args(machine.args())
+            .arg("-nographic")
             .arg("-monitor")
             .arg(format!("unix:{},server=on,wait=off", monitor.display()))
             .args(["-semihosting-config", "enable=on,target=native"])
@@ -242,6 +249,9 @@ impl Qemu {
             skip_stops,
         };
         q.monitor_until_prompt()?;
+        if machine == QemuMachine::Netduinoplus2 {
+            std::thread::sleep(Duration::from_millis(500));
+        }
         Ok(q)
     }
 
