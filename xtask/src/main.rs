@@ -14,6 +14,9 @@
 //!   the rescue episode on each under QEMU with `-icount shift=0` and
 //!   print (and write to `runs/perf/perf.md`) the instructions per robot step, by part. Not
 //!   part of `test`.
+//! - `perf`: instructions per robot step on the firmware (Cortex-M3: fixed, f64, f32;
+//!   Cortex-M4F: fixed) under QEMU, then the host's speed (episodes, a 1000-seed batch, the
+//!   networks against Brian2 when it is installed): one table, `runs/perf/perf.md`.
 //! - `fuzz [SECONDS]`: the `hil-protocol` decoder fuzz target (`hil-protocol/fuzz`) under
 //!   `cargo fuzz` for SECONDS (default 30; `test` runs it for 20). cargo-fuzz is installed if
 //!   missing; it needs nightly-only compiler flags (sanitizer, coverage), which the stable
@@ -23,6 +26,7 @@
 //! that installs it.
 
 mod elf;
+mod host_perf;
 mod perf;
 mod size;
 
@@ -383,6 +387,7 @@ fn perf() -> Result<(), String> {
         "firmware: cargo build --release",
         firmware_cargo().args(["build", "--release"]),
     )?;
+    let out = root().join("runs/perf/perf.md");
     perf::report(
         &[
             (images[0].0, images[0].1.as_path()),
@@ -391,8 +396,17 @@ fn perf() -> Result<(), String> {
         ],
         ("M4 fixed", m4_image.as_path()),
         &root().join("scenarios/rescue.toml"),
-        &root().join("runs/perf/perf.md"),
-    )
+        &out,
+    )?;
+    // The host half, appended to the same table file.
+    let host = host_perf::report(&root(), &mut cargo)?;
+    println!("\n{host}");
+    let mut all = std::fs::read_to_string(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    all.push('\n');
+    all.push_str(&host);
+    std::fs::write(&out, all).map_err(|e| format!("{}: {e}", out.display()))?;
+    println!("xtask: host measurements added to {}", out.display());
+    Ok(())
 }
 
 fn qemu_available() -> Result<(), String> {
