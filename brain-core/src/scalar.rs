@@ -223,6 +223,20 @@ impl FixedCoef {
     #[inline]
     pub fn scale(self, x: Fixed) -> Fixed {
         let wide = (x.to_bits() as i64) * (self.mantissa as i64);
+        if self.shift >= 32 {
+            // The common case (every parameter below 0.25 in magnitude), in 32-bit steps with
+            // the same result as the general path below: |wide| < 2³¹ · 2³⁰ = 2⁶¹, so the
+            // rounded quotient is below 2²⁹ in magnitude and never saturates, and
+            // (wide + 2^(s−1)) >> s = ((wide + 2^(s−1)) >> 32) >> (s − 32) (floor division
+            // composes). For s ≥ 33 the rounding term is a multiple of 2³², so it is added to
+            // the high word alone.
+            let hi = if self.shift == 32 {
+                ((wide + (1i64 << 31)) >> 32) as i32
+            } else {
+                ((wide >> 32) as i32) + (1i32 << (self.shift - 33))
+            };
+            return Fixed::from_bits(hi >> (self.shift - 32));
+        }
         let rounded = if self.shift == 0 {
             wide
         } else {
@@ -587,6 +601,46 @@ impl Scalar for f32 {
 
 #[cfg(test)]
 mod tests {
+
+    /// The general formula of `FixedCoef::scale`, at every shift.
+    fn scale_reference(c: FixedCoef, x: Fixed) -> Fixed {
+        let wide = (x.to_bits() as i64) * (c.mantissa as i64);
+        let rounded = if c.shift == 0 {
+            wide
+        } else {
+            (wide + (1i64 << (c.shift - 1))) >> c.shift
+        };
+        Fixed::from_bits(saturate_bits(rounded))
+    }
+
+    #[test]
+    fn the_32_bit_path_of_scale_is_the_general_formula_bit_for_bit() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mantissa_max = (1i32 << 30) - 1;
+        let edges_x = [i32::MIN, i32::MIN + 1, -1, 0, 1, i32::MAX - 1, i32::MAX];
+        let edges_m = [-mantissa_max, -1, 0, 1, mantissa_max, 1 << 29, -(1 << 29)];
+        for shift in 0..=MAX_COEF_SHIFT {
+            for &m in &edges_m {
+                for &x in &edges_x {
+                    let c = FixedCoef { mantissa: m, shift };
+                    let x = Fixed::from_bits(x);
+                    assert_eq!(c.scale(x), scale_reference(c, x), "{m} >> {shift}, {x:?}");
+                }
+            }
+            for _ in 0..20_000 {
+                let m = (next() as i32) % mantissa_max;
+                let x = Fixed::from_bits(next() as i32);
+                let c = FixedCoef { mantissa: m, shift };
+                assert_eq!(c.scale(x), scale_reference(c, x), "{m} >> {shift}, {x:?}");
+            }
+        }
+    }
     use super::*;
 
     #[test]
