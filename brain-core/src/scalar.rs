@@ -237,6 +237,25 @@ impl FixedCoef {
             };
             return Fixed::from_bits(hi >> (self.shift - 32));
         }
+        if self.shift > 0 {
+            // Shifts 1..=31, on the two 32-bit halves (no variable 64-bit shift): the rounding
+            // term 2^(s−1) enters the low word with its carry, then the halves shift right.
+            // |wide| ≤ 2⁶¹ keeps the high word's increment from overflowing.
+            let s = self.shift;
+            let (lo, carry) = (wide as u32).overflowing_add(1u32 << (s - 1));
+            let hi = ((wide >> 32) as i32) + i32::from(carry);
+            let q_lo = (lo >> s) | ((hi as u32) << (32 - s));
+            let q_hi = hi >> s;
+            // The quotient fits an i32 iff its high word extends its low word's sign.
+            let bits = if q_hi == (q_lo as i32) >> 31 {
+                q_lo as i32
+            } else if q_hi < 0 {
+                i32::MIN
+            } else {
+                i32::MAX
+            };
+            return Fixed::from_bits(bits);
+        }
         let rounded = if self.shift == 0 {
             wide
         } else {
