@@ -219,13 +219,42 @@ impl FixedCoef {
         FixedCoef { mantissa, shift }
     }
 
-    /// `x · self`, rounded to nearest and saturated.
+    /// `x · self`, rounded to nearest and saturated: `round(x · mantissa / 2^shift)`, ties
+    /// toward +∞. Two implementations with the same result bit for bit (tested at every
+    /// shift): on 32-bit words for 32-bit targets, on one 64-bit word elsewhere (where that
+    /// is the faster one).
     #[inline]
     pub fn scale(self, x: Fixed) -> Fixed {
+        #[cfg(target_pointer_width = "32")]
+        {
+            self.scale_halves(x)
+        }
+        #[cfg(not(target_pointer_width = "32"))]
+        {
+            self.scale_wide(x)
+        }
+    }
+
+    /// [`scale`](Self::scale) on one 64-bit word.
+    #[inline]
+    pub fn scale_wide(self, x: Fixed) -> Fixed {
+        let wide = (x.to_bits() as i64) * (self.mantissa as i64);
+        let rounded = if self.shift == 0 {
+            wide
+        } else {
+            (wide + (1i64 << (self.shift - 1))) >> self.shift
+        };
+        Fixed::from_bits(saturate_bits(rounded))
+    }
+
+    /// [`scale`](Self::scale) on 32-bit words: what a 32-bit core (Cortex-M) runs, where a
+    /// variable 64-bit shift is a branchy sequence of a dozen instructions.
+    #[inline]
+    pub fn scale_halves(self, x: Fixed) -> Fixed {
         let wide = (x.to_bits() as i64) * (self.mantissa as i64);
         if self.shift >= 32 {
-            // The common case (every parameter below 0.25 in magnitude), in 32-bit steps with
-            // the same result as the general path below: |wide| < 2³¹ · 2³⁰ = 2⁶¹, so the
+            // The common case (every parameter below 0.25 in magnitude), with the result of
+            // `scale_wide`: |wide| < 2³¹ · 2³⁰ = 2⁶¹, so the
             // rounded quotient is below 2²⁹ in magnitude and never saturates, and
             // (wide + 2^(s−1)) >> s = ((wide + 2^(s−1)) >> 32) >> (s − 32) (floor division
             // composes). For s ≥ 33 the rounding term is a multiple of 2³², so it is added to
@@ -256,12 +285,8 @@ impl FixedCoef {
             };
             return Fixed::from_bits(bits);
         }
-        let rounded = if self.shift == 0 {
-            wide
-        } else {
-            (wide + (1i64 << (self.shift - 1))) >> self.shift
-        };
-        Fixed::from_bits(saturate_bits(rounded))
+        // Shift 0: the product itself.
+        Fixed::from_bits(saturate_bits(wide))
     }
 }
 
@@ -633,7 +658,7 @@ mod tests {
     }
 
     #[test]
-    fn the_32_bit_path_of_scale_is_the_general_formula_bit_for_bit() {
+    fn both_ways_of_scale_are_the_general_formula_bit_for_bit() {
         let mut state = 0x2545_f491_4f6c_dd1du64;
         let mut next = || {
             state ^= state << 13;
@@ -649,14 +674,18 @@ mod tests {
                 for &x in &edges_x {
                     let c = FixedCoef { mantissa: m, shift };
                     let x = Fixed::from_bits(x);
-                    assert_eq!(c.scale(x), scale_reference(c, x), "{m} >> {shift}, {x:?}");
+                    let r = scale_reference(c, x);
+                    assert_eq!(c.scale_halves(x), r, "{m} >> {shift}, {x:?}");
+                    assert_eq!(c.scale_wide(x), r, "{m} >> {shift}, {x:?}");
                 }
             }
             for _ in 0..20_000 {
                 let m = (next() as i32) % mantissa_max;
                 let x = Fixed::from_bits(next() as i32);
                 let c = FixedCoef { mantissa: m, shift };
-                assert_eq!(c.scale(x), scale_reference(c, x), "{m} >> {shift}, {x:?}");
+                let r = scale_reference(c, x);
+                assert_eq!(c.scale_halves(x), r, "{m} >> {shift}, {x:?}");
+                assert_eq!(c.scale_wide(x), r, "{m} >> {shift}, {x:?}");
             }
         }
     }
