@@ -93,7 +93,7 @@ fn main() -> ! {
     // brain included, lives in .bss instead of on the stack.
     static mut SERVER: server::Server = server::Server::new();
     board::init();
-    let mut clock = board::Clock::start();
+    let mut clock = board::clock();
     info!(
         "boot: flybrain firmware {=str}, protocol {=u16}, build {=u32:#010x}",
         env!("CARGO_PKG_VERSION"),

@@ -6,7 +6,7 @@
 //!
 //! # The time base
 //! SysTick on the core clock, free-running over its full 24 bits (1.34 s per wrap), read by
-//! [`Clock::now_ms`]: the elapsed ticks since the last read, modulo 2^24, add up to
+//! [`super::Clock::now_ms`]: the elapsed ticks since the last read, modulo 2^24, add up to
 //! milliseconds. No interrupt: under QEMU a periodic SysTick interrupt loses ticks when the
 //! busy-polling CPU keeps QEMU from delivering them in time (a 1 ms tick counted 500 "ms" in
 //! about 720 ms of wall time), whereas the counter value is computed from QEMU's clock at
@@ -24,12 +24,7 @@
 //! [`SYSTICK_HZ`] from that.
 
 use core::ptr::{read_volatile, write_volatile};
-#[cfg(feature = "defmt")]
-use core::sync::atomic::AtomicU32;
 use core::sync::atomic::{AtomicBool, Ordering};
-
-use cortex_m::peripheral::SYST;
-use cortex_m::peripheral::syst::SystClkSource;
 
 // Links the device crate: its interrupt vector and `memory.x`.
 use ::lm3s6965 as _;
@@ -63,14 +58,8 @@ pub const SYSTICK_HZ: u32 = 50_000_000;
 /// fault on silicon).
 static UART_UP: AtomicBool = AtomicBool::new(false);
 
-/// The time of the last [`Clock::now_ms`] reading, for log timestamps.
-#[cfg(feature = "defmt")]
-static LAST_MS: AtomicU32 = AtomicU32::new(0);
-
 /// SysTick ticks per millisecond.
-const TICKS_PER_MS: u32 = SYSTICK_HZ / 1000;
-/// SysTick's counter: 24 bits, counting down from the reload value to 0.
-const SYSTICK_MASK: u32 = (1 << 24) - 1;
+pub const TICKS_PER_MS: u32 = SYSTICK_HZ / 1000;
 
 const UART0: usize = 0x4000_C000;
 const DR: usize = UART0;
@@ -133,49 +122,12 @@ pub fn init() {
     init_pll_50mhz();
     init_uart();
     UART_UP.store(true, Ordering::Release);
-    // `take` is `None` only when called twice; then SysTick already runs.
-    if let Some(mut p) = cortex_m::Peripherals::take() {
-        p.SYST.set_clock_source(SystClkSource::Core);
-        p.SYST.set_reload(SYSTICK_MASK);
-        p.SYST.clear_current();
-        p.SYST.enable_counter();
-    }
+    super::systick::start_counter();
 }
 
-/// Milliseconds from SysTick's counter (see the module docs). Read it at least once per
-/// 1.34 s.
-pub struct Clock {
-    /// The counter at the last read.
-    last: u32,
-    /// Ticks not yet a whole millisecond.
-    sub: u32,
-    /// Milliseconds since [`Clock::start`] (wrapping).
-    ms: u32,
-}
-
-impl Clock {
-    /// Starts counting from now (after [`init`]).
-    pub fn start() -> Self {
-        Clock {
-            last: SYST::get_current(),
-            sub: 0,
-            ms: 0,
-        }
-    }
-
-    /// Milliseconds since [`Clock::start`] (wraps after 49.7 days: compare with
-    /// `wrapping_sub`).
-    pub fn now_ms(&mut self) -> u32 {
-        let now = SYST::get_current();
-        // A down-counter: the ticks since the last read, modulo the 2^24 wrap.
-        self.sub += self.last.wrapping_sub(now) & SYSTICK_MASK;
-        self.last = now;
-        self.ms = self.ms.wrapping_add(self.sub / TICKS_PER_MS);
-        self.sub %= TICKS_PER_MS;
-        #[cfg(feature = "defmt")]
-        LAST_MS.store(self.ms, Ordering::Relaxed);
-        self.ms
-    }
+/// SysTick ticks per millisecond, for [`super::Clock`].
+pub fn ticks_per_ms() -> u32 {
+    TICKS_PER_MS
 }
 
 // System control: raw interrupt status (bit 6: PLL locked) and run-mode clock configuration.
@@ -235,13 +187,6 @@ fn init_uart() {
     write(FBRD, fbrd);
     write(LCRH, LCRH_8N1_FIFO);
     write(CR, CR_ENABLE);
-}
-
-/// The time of the last [`Clock::now_ms`] reading (ms): the timestamp of log lines, which
-/// need it without a `&mut Clock`.
-#[cfg(feature = "defmt")]
-pub fn last_ms() -> u32 {
-    LAST_MS.load(Ordering::Relaxed)
 }
 
 /// The panic handler's stop: sends the precomputed `CoreMsg::Stop(Panic)` frame, if the UART

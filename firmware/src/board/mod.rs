@@ -1,8 +1,9 @@
 //! Board support: the serial line to the host and a millisecond clock.
 //!
 //! Each board module gives `init()`, a non-blocking `read_byte() -> Option<u8>`, a blocking
-//! `write_all(&[u8])`, a `Clock` whose `now_ms(&mut self) -> u32` counts milliseconds
-//! (wrapping), `last_ms()` (the last reading, for log timestamps), and `panic_stop()`, the panic handler's stop (the `Stop(Panic)` frame on the
+//! `write_all(&[u8])`, `ticks_per_ms()` (SysTick's rate, for the shared [`Clock`],
+//! whose `now_ms(&mut self) -> u32` counts milliseconds, wrapping; `last_ms()` is the last
+//! reading, for log timestamps), and `panic_stop()`, the panic handler's stop (the `Stop(Panic)` frame on the
 //! line, once it is up).
 //!
 //! The motors are the host's here (the simulator drives the robot): the fail-safe stop is
@@ -15,30 +16,34 @@
 #[cfg(feature = "lm3s6965")]
 #[allow(unsafe_code)]
 mod lm3s6965;
-#[cfg(all(feature = "lm3s6965", feature = "defmt"))]
-pub use self::lm3s6965::last_ms;
 #[cfg(all(feature = "lm3s6965", feature = "cycles"))]
 pub use self::lm3s6965::systick_hz;
 #[cfg(feature = "lm3s6965")]
-pub use self::lm3s6965::{Clock, init, panic_stop, read_byte, write_all};
+pub use self::lm3s6965::{init, panic_stop, read_byte, ticks_per_ms, write_all};
 
 // With both boards on, only the `compile_error!` below is reported.
 #[cfg(all(feature = "stm32f405", not(feature = "lm3s6965")))]
 #[allow(unsafe_code)]
 mod stm32f405;
-#[cfg(all(feature = "stm32f405", not(feature = "lm3s6965"), feature = "defmt"))]
-pub use self::stm32f405::last_ms;
 #[cfg(all(feature = "stm32f405", not(feature = "lm3s6965"), feature = "cycles"))]
 pub use self::stm32f405::systick_hz;
 #[cfg(all(feature = "stm32f405", not(feature = "lm3s6965")))]
-pub use self::stm32f405::{Clock, init, panic_stop, read_byte, write_all};
+pub use self::stm32f405::{init, panic_stop, read_byte, ticks_per_ms, write_all};
 
-// The `cycles` feature's SysTick timestamps and calibration loop (inline assembly).
-#[cfg(feature = "cycles")]
+// SysTick on every board: the millisecond clock, and the `cycles` feature's timestamps and
+// calibration loop (inline assembly: the module's one `unsafe`).
 #[allow(unsafe_code)]
 mod systick;
+pub use self::systick::Clock;
+#[cfg(feature = "defmt")]
+pub use self::systick::last_ms;
 #[cfg(feature = "cycles")]
 pub use self::systick::{TICKS_MASK, calibration_loop, ticks};
+
+/// The millisecond clock, counting from now at this board's SysTick rate (after [`init`]).
+pub fn clock() -> Clock {
+    Clock::start(ticks_per_ms())
+}
 
 #[cfg(not(any(feature = "lm3s6965", feature = "stm32f405")))]
 compile_error!(

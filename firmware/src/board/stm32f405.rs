@@ -17,7 +17,7 @@
 //!
 //! # The time base
 //! As on the LM3S6965 (see `lm3s6965.rs`): SysTick on the core clock, free-running over 24
-//! bits, read by [`Clock::now_ms`] without an interrupt. The tick rate differs between
+//! bits, read by [`super::Clock::now_ms`] without an interrupt. The tick rate differs between
 //! silicon and QEMU, and the board tells them apart by RCC_CR.HSIRDY, which is set on silicon
 //! whenever the core runs on the HSI (always, out of reset) and reads 0 under QEMU:
 //! - silicon: the core clock is the HSI, 16 MHz ([`HSI_HZ`]); SysTick wraps every 1.05 s;
@@ -28,8 +28,6 @@
 
 use core::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 
-use cortex_m::peripheral::SYST;
-use cortex_m::peripheral::syst::SystClkSource;
 use stm32f4::stm32f405 as pac;
 
 /// The reset clock: the internal 16 MHz RC oscillator (HSI), SYSCLK = HCLK = PCLK2.
@@ -57,13 +55,6 @@ static UART_UP: AtomicBool = AtomicBool::new(false);
 
 /// SysTick ticks per millisecond, set by [`init`] (silicon or QEMU).
 static TICKS_PER_MS: AtomicU32 = AtomicU32::new(HSI_HZ / 1000);
-
-/// The time of the last [`Clock::now_ms`] reading, for log timestamps.
-#[cfg(feature = "defmt")]
-static LAST_MS: AtomicU32 = AtomicU32::new(0);
-
-/// SysTick's counter: 24 bits, counting down from the reload value to 0.
-const SYSTICK_MASK: u32 = (1 << 24) - 1;
 
 /// USART1's registers (after [`init`] has enabled its clock).
 fn usart1() -> &'static pac::usart1::RegisterBlock {
@@ -119,52 +110,12 @@ pub fn init() {
     uart.cr1()
         .write(|w| w.ue().set_bit().te().set_bit().re().set_bit());
     UART_UP.store(true, Ordering::Release);
-
-    if let Some(mut p) = cortex_m::Peripherals::take() {
-        p.SYST.set_clock_source(SystClkSource::Core);
-        p.SYST.set_reload(SYSTICK_MASK);
-        p.SYST.clear_current();
-        p.SYST.enable_counter();
-    }
+    super::systick::start_counter();
 }
 
-/// Milliseconds from SysTick's counter (see the module docs). Read it at least once per
-/// SysTick wrap (0.1 s under QEMU, 1.05 s on silicon).
-pub struct Clock {
-    /// The counter at the last read.
-    last: u32,
-    /// Ticks not yet a whole millisecond.
-    sub: u32,
-    /// Milliseconds since [`Clock::start`] (wrapping).
-    ms: u32,
-    /// SysTick ticks per millisecond.
-    ticks_per_ms: u32,
-}
-
-impl Clock {
-    /// Starts counting from now (after [`init`]).
-    pub fn start() -> Self {
-        Clock {
-            last: SYST::get_current(),
-            sub: 0,
-            ms: 0,
-            ticks_per_ms: TICKS_PER_MS.load(Ordering::Relaxed),
-        }
-    }
-
-    /// Milliseconds since [`Clock::start`] (wraps after 49.7 days: compare with
-    /// `wrapping_sub`).
-    pub fn now_ms(&mut self) -> u32 {
-        let now = SYST::get_current();
-        // A down-counter: the ticks since the last read, modulo the 2^24 wrap.
-        self.sub += self.last.wrapping_sub(now) & SYSTICK_MASK;
-        self.last = now;
-        self.ms = self.ms.wrapping_add(self.sub / self.ticks_per_ms);
-        self.sub %= self.ticks_per_ms;
-        #[cfg(feature = "defmt")]
-        LAST_MS.store(self.ms, Ordering::Relaxed);
-        self.ms
-    }
+/// SysTick ticks per millisecond, as [`init`] found the core clock, for [`super::Clock`].
+pub fn ticks_per_ms() -> u32 {
+    TICKS_PER_MS.load(Ordering::Relaxed)
 }
 
 /// SysTick's clock (Hz), as [`init`] found it: [`QEMU_SYSCLK_HZ`] under QEMU, [`HSI_HZ`] on
@@ -173,13 +124,6 @@ impl Clock {
 #[cfg(feature = "cycles")]
 pub fn systick_hz() -> u32 {
     TICKS_PER_MS.load(Ordering::Relaxed) * 1000
-}
-
-/// The time of the last [`Clock::now_ms`] reading (ms): the timestamp of log lines, which
-/// need it without a `&mut Clock`.
-#[cfg(feature = "defmt")]
-pub fn last_ms() -> u32 {
-    LAST_MS.load(Ordering::Relaxed)
 }
 
 /// The panic handler's stop: sends the precomputed `CoreMsg::Stop(Panic)` frame, if the UART
