@@ -114,7 +114,7 @@ fn write(addr: usize, value: u32) {
     unsafe { write_volatile(addr as *mut u32, value) }
 }
 
-/// Brings up UART0 at [`BAUD`] 8N1 for [`CLOCK_HZ`] and starts SysTick for [`Clock`]. Call
+/// Brings up UART0 at [`BAUD`] 8N1 for [`CLOCK_HZ`] and starts SysTick for [`super::Clock`]. Call
 /// once, before any other function here. With the `cycles` feature, the core clock is
 /// switched to the PLL at 50 MHz first.
 pub fn init() {

@@ -64,7 +64,7 @@ fn usart1() -> &'static pac::usart1::RegisterBlock {
     unsafe { &*pac::USART1::ptr() }
 }
 
-/// Brings up USART1 at [`BAUD`] 8N1 on PA9/PA10 and starts SysTick for [`Clock`]. Call once,
+/// Brings up USART1 at [`BAUD`] 8N1 on PA9/PA10 and starts SysTick for [`super::Clock`]. Call once,
 /// before any other function here.
 pub fn init() {
     // `take` is `None` only when called twice; then everything is already up.
