@@ -926,20 +926,12 @@ fn open_tcp(addr: &str) -> Result<TcpStream, RobotError> {
 }
 
 fn open_serial(path: &str, baud: u32) -> Result<Box<dyn Port>, RobotError> {
-    let port = serialport::new(path, baud)
-        .timeout(POLL)
-        .open()
-        .map_err(|e| RobotError::Connect {
-            place: format!("serial:{path}"),
-            message: match e.kind() {
-                serialport::ErrorKind::NoDevice => {
-                    format!("{e}: no such port (is the robot's cable plugged in? see ls /dev/tty*)")
-                }
-                serialport::ErrorKind::Io(io::ErrorKind::PermissionDenied) => {
-                    format!("{e}: permission denied (add yourself to the dialout group)")
-                }
-                _ => e.to_string(),
-            },
+    let port =
+        crate::link::open_serial_port(path, baud, "the robot's cable").map_err(|message| {
+            RobotError::Connect {
+                place: format!("serial:{path}"),
+                message,
+            }
         })?;
     Ok(Box::new(port))
 }

@@ -634,6 +634,30 @@ pub fn open_tcp(addr: &str, preset: Preset, seed: u64) -> Result<FramedLink<TcpS
     )
 }
 
+/// Opens a serial port, 8N1 at `baud`, reads timing out after [`POLL`]; the error names
+/// the problem and what to check (`device`: what should be on the port, e.g. "the board").
+pub fn open_serial_port(
+    path: &str,
+    baud: u32,
+    device: &str,
+) -> Result<Box<dyn serialport::SerialPort>, String> {
+    serialport::new(path, baud)
+        .timeout(POLL)
+        .open()
+        .map_err(|e| match e.kind() {
+            serialport::ErrorKind::NoDevice => {
+                format!("{e}: no such port (is {device} plugged in? see ls /dev/tty*)")
+            }
+            serialport::ErrorKind::Io(std::io::ErrorKind::PermissionDenied) => {
+                format!("{e}: permission denied (add yourself to the dialout group)")
+            }
+            serialport::ErrorKind::Io(std::io::ErrorKind::ResourceBusy) => {
+                format!("{e}: the port is busy (another program has it open)")
+            }
+            _ => e.to_string(),
+        })
+}
+
 /// A board on a serial port, 8N1.
 pub fn open_serial(
     path: &str,
@@ -641,24 +665,10 @@ pub fn open_serial(
     preset: Preset,
     seed: u64,
 ) -> Result<FramedLink<Box<dyn serialport::SerialPort>>, LinkError> {
-    let port = serialport::new(path, baud)
-        .timeout(POLL)
-        .open()
-        .map_err(|e| LinkError::Connect {
-            place: format!("serial:{path}"),
-            message: match e.kind() {
-                serialport::ErrorKind::NoDevice => {
-                    format!("{e}: no such port (is the board plugged in? see ls /dev/tty*)")
-                }
-                serialport::ErrorKind::Io(std::io::ErrorKind::PermissionDenied) => {
-                    format!("{e}: permission denied (add yourself to the dialout group)")
-                }
-                serialport::ErrorKind::Io(std::io::ErrorKind::ResourceBusy) => {
-                    format!("{e}: the port is busy (another program has it open)")
-                }
-                _ => e.to_string(),
-            },
-        })?;
+    let port = open_serial_port(path, baud, "the board").map_err(|message| LinkError::Connect {
+        place: format!("serial:{path}"),
+        message,
+    })?;
     FramedLink::open(
         port,
         format!("serial:{path}@{baud}"),
