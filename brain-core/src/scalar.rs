@@ -205,17 +205,7 @@ impl FixedCoef {
         } else {
             (m + (1u64 << (-t - 1))) >> -t
         };
-        let mantissa = if d.negative {
-            if magnitude >= 1u64 << 31 {
-                i32::MIN
-            } else {
-                -(magnitude as i32)
-            }
-        } else if magnitude > i32::MAX as u64 {
-            i32::MAX
-        } else {
-            magnitude as i32
-        };
+        let mantissa = signed_saturated(d.negative, magnitude);
         FixedCoef { mantissa, shift }
     }
 
@@ -287,6 +277,21 @@ impl FixedCoef {
         }
         // Shift 0: the product itself.
         Fixed::from_bits(saturate_bits(wide))
+    }
+}
+
+/// `±magnitude` as an `i32`, saturated.
+const fn signed_saturated(negative: bool, magnitude: u64) -> i32 {
+    if negative {
+        if magnitude >= 1u64 << 31 {
+            i32::MIN
+        } else {
+            -(magnitude as i32)
+        }
+    } else if magnitude > i32::MAX as u64 {
+        i32::MAX
+    } else {
+        magnitude as i32
     }
 }
 
@@ -370,17 +375,7 @@ impl Fixed {
                 }
             }
         };
-        let bits = if d.negative {
-            if magnitude >= 1u64 << 31 {
-                i32::MIN
-            } else {
-                -(magnitude as i32)
-            }
-        } else if magnitude > i32::MAX as u64 {
-            i32::MAX
-        } else {
-            magnitude as i32
-        };
+        let bits = signed_saturated(d.negative, magnitude);
         Fixed::from_bits(bits)
     }
 }
