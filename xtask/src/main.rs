@@ -56,7 +56,11 @@ fn main() -> ExitCode {
         Some("test") => test(),
         Some("firmware") => firmware(),
         Some("size") => size(),
-        Some("perf") => perf(),
+        Some("perf") => match args.get(1).map(String::as_str) {
+            None => perf(),
+            Some("fixed") => perf_fixed(),
+            Some(other) => Err(format!("perf takes nothing or `fixed`, not {other:?}")),
+        },
         Some("fuzz") => match args.get(1).map(|a| a.parse::<u32>()) {
             None => fuzz(30),
             Some(Ok(secs)) => fuzz(secs),
@@ -85,6 +89,7 @@ fn usage() -> &'static str {
        firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb, netduinoplus2)\n  \
        size       firmware flash, static RAM and stack high-water mark against the budgets\n  \
        perf       instructions per robot step on the firmware under QEMU: fixed, f64, f32; M4 fixed\n  \
+       perf fixed the Cortex-M3 fixed-point image alone, by part (quick: a change's cost)\n  \
        fuzz [S]   fuzz the hil-protocol frame decoder for S seconds (default 30)"
 }
 
@@ -340,6 +345,25 @@ fn size() -> Result<(), String> {
 
 /// Builds the `cycles` images of the three scalars and the STM32F405 `cycles` image (copied
 /// aside), then the default images again, and measures them (`perf.rs`).
+/// `cargo xtask perf fixed`: the Cortex-M3 fixed-point image alone, its per-part table (what
+/// a change to the core costs, in seconds). Leaves the default image built.
+fn perf_fixed() -> Result<(), String> {
+    ensure_targets(&[FIRMWARE_TARGET])?;
+    qemu_available()?;
+    run(
+        "firmware: cargo build --release --features cycles",
+        firmware_cargo().args(["build", "--release", "--features", "cycles"]),
+    )?;
+    let image = firmware_image().with_file_name("flybrain-firmware-perf-fixed");
+    std::fs::copy(firmware_image(), &image)
+        .map_err(|e| format!("copying the fixed image to {}: {e}", image.display()))?;
+    run(
+        "firmware: cargo build --release",
+        firmware_cargo().args(["build", "--release"]),
+    )?;
+    perf::report_fixed(&image, &root().join("scenarios/rescue.toml"))
+}
+
 fn perf() -> Result<(), String> {
     ensure_targets(&[FIRMWARE_TARGET, STM32_TARGET])?;
     qemu_available()?;

@@ -319,6 +319,44 @@ fn machine() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
+/// The rescue scenario, refused if its `[brain]` overrides change the rescue preset (the
+/// firmware's brain).
+fn rescue_scenario(scenario: &Path) -> Result<Scenario, String> {
+    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    if host_sim::sim::brain_config_2(&s) != brain_core::BrainConfig::rescue() {
+        return Err(format!(
+            "{}: its [brain] overrides change the rescue preset",
+            scenario.display()
+        ));
+    }
+    Ok(s)
+}
+
+/// Measures the Cortex-M3 fixed-point image alone and prints its per-part table; fails if
+/// the firmware's state differs from the in-process brain's at any robot step.
+pub fn report_fixed(image: &Path, scenario: &Path) -> Result<(), String> {
+    let s = rescue_scenario(scenario)?;
+    let m = measure::<Fixed>("fixed", QemuMachine::Lm3s6965evb, image, &s)?;
+    if let Some(step) = m.run.first_mismatch {
+        return Err(format!(
+            "robot step {step}: the firmware's state differs from the in-process brain's"
+        ));
+    }
+    let mut t = String::from("| part | fixed mean | fixed max |\n|---|---:|---:|\n");
+    for (row, name) in row_names().iter().enumerate() {
+        let _ = writeln!(t, "| {name} | {} | {} |", n(mean(&m, row)), n(max(&m, row)));
+    }
+    let _ = writeln!(
+        t,
+        "\nflash {} B, static RAM {} B, {} robot steps, 0 differing from the in-process twin",
+        bytes(m.flash),
+        bytes(m.static_ram),
+        m.run.robot_steps
+    );
+    println!("\n{t}");
+    Ok(())
+}
+
 /// Measures the three Cortex-M3 images and the Cortex-M4 one (`m4`, fixed point) and prints
 /// and writes the tables to `out`.
 pub fn report(
@@ -327,13 +365,7 @@ pub fn report(
     scenario: &Path,
     out: &Path,
 ) -> Result<(), String> {
-    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
-    if host_sim::sim::brain_config_2(&s) != brain_core::BrainConfig::rescue() {
-        return Err(format!(
-            "{}: its [brain] overrides change the rescue preset",
-            scenario.display()
-        ));
-    }
+    let s = rescue_scenario(scenario)?;
     let m3 = QemuMachine::Lm3s6965evb;
     let fixed = measure::<Fixed>(images[0].0, m3, images[0].1, &s)?;
     let m4 = measure::<Fixed>(m4.0, QemuMachine::Netduinoplus2, m4.1, &s)?;
