@@ -142,21 +142,33 @@ impl<S: Scalar> Izhikevich<S> {
     pub fn step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
         let mut spiked = false;
         for _ in 0..p.substeps {
-            let (v, u) = (self.v, self.u);
-            // At the start of an Euler step v_min ≤ v < v_peak (a crossing is reset at
-            // once), so with the defaults v² ≤ 8100 never comes near the 16.16 limit of
-            // 32768; with other configurations it saturates, which still reads as a spike.
-            let dv = p.k2 * (v * v) + p.k1 * v + p.k0 - u + i;
-            let du = p.a * (p.b * v - u);
-            self.v = (v + p.dt * dv).max_of(p.v_min);
-            self.u = u + p.dt * du;
-            if self.v >= p.v_peak {
-                self.v = p.c;
-                self.u += p.d;
-                spiked = true;
-            }
+            spiked |= self.euler_step(p, i);
         }
         spiked
+    }
+
+    /// One Euler step of length `h / substeps`; returns whether it ended in a spike.
+    ///
+    /// Out of line on purpose: each parameter is loaded where it is used, once per Euler step.
+    /// Inlined into [`step`](Self::step)'s loop, the compiler hoists all twelve out of it and
+    /// spills them to the stack on every call, for a loop that runs once (one sub-step, the
+    /// default): 40 more instructions per neuron update on a Cortex-M3.
+    #[inline(never)]
+    fn euler_step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
+        let (v, u) = (self.v, self.u);
+        // At the start of an Euler step v_min ≤ v < v_peak (a crossing is reset at once), so
+        // with the defaults v² ≤ 8100 never comes near the 16.16 limit of 32768; with other
+        // configurations it saturates, which still reads as a spike.
+        let dv = p.k2.times(v * v) + p.k1.times(v) + p.k0 - u + i;
+        let du = p.a.times(p.b.times(v) - u);
+        self.v = (v + p.dt.times(dv)).max_of(p.v_min);
+        self.u = u + p.dt.times(du);
+        if self.v >= p.v_peak {
+            self.v = p.c;
+            self.u += p.d;
+            return true;
+        }
+        false
     }
 }
 

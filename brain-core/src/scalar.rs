@@ -137,6 +137,15 @@ impl<S: Scalar> Coef<S> {
         Coef(S::coef_repr(x))
     }
 
+    /// `self * x`, always inlined, for the neuron's Euler step (1,000 a robot step in the
+    /// rescue brain). A `*` is a call to one shared function, which keeps the image small;
+    /// inlined there, the products cost 7 % fewer instructions per robot step on a Cortex-M3
+    /// for 0.6 KiB of flash (docs/decisions/0010).
+    #[inline(always)]
+    pub fn times(self, x: S) -> S {
+        x.mul_coef(self.0)
+    }
+
     /// The parameter as a plain number of the arithmetic (rounded to nearest).
     #[inline]
     pub fn value(self) -> S {
@@ -152,12 +161,31 @@ impl<S: Scalar> Mul<S> for Coef<S> {
     }
 }
 
-/// A fixed-point parameter: `mantissa · 2^−shift`, with `|mantissa| < 2³⁰` as large as the
-/// value allows (30 significant bits for any parameter from 2⁻³² to 2³⁰).
+/// A fixed-point parameter: `mantissa · 2^−shift`, the parameter rounded to 30 significant
+/// bits (any parameter from 2⁻³² to 2³⁰), then reduced: trailing zero bits of the mantissa are
+/// moved into the exponent (`0.5` is `1 · 2⁻¹`, `5` is `5 · 2⁰`). The value is the same, so is
+/// every product; the reduced form lets [`FixedCoef::scale`] pick, once at construction, the
+/// cheapest of four exact ways to compute it ([`Kind`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct FixedCoef {
     mantissa: i32,
-    shift: u32,
+    shift: u8,
+    kind: Kind,
+}
+
+/// How [`FixedCoef::scale_halves`] computes `round(x · mantissa / 2^shift)`: each way gives
+/// the general formula's bits (tested at every shift); they differ in instructions on a
+/// 32-bit core.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+enum Kind {
+    /// `shift ≥ 32` (every parameter below 0.25 in magnitude): the product's high word.
+    High,
+    /// `shift = 0` (an integer parameter): the saturated product.
+    Integer,
+    /// `mantissa = 1`, `shift` 1 to 31 (1/2, 1/4, ...): a rounding shift of `x`, no product.
+    PowerOfTwo,
+    /// Any other `shift` from 1 to 31: the product's two halves shifted apart.
+    Split,
 }
 
 /// The largest exponent a [`FixedCoef`] uses; keeps `bits · mantissa` and the rounding term
@@ -171,19 +199,13 @@ impl FixedCoef {
     /// `x · 2^shift` rounded to nearest, ties away from zero. Integer operations on the bits
     /// of `x` only (exact; no floating-point code on an MCU without an FPU).
     pub const fn new(x: f64) -> Self {
-        const ZERO: FixedCoef = FixedCoef {
-            mantissa: 0,
-            shift: 0,
-        };
+        const ZERO: FixedCoef = FixedCoef::from_parts(0, 0);
         let Some(d) = Decoded::of(x) else {
             return ZERO;
         };
         let Some((m, e)) = d.finite else {
             // ±∞: saturated at shift 0.
-            return FixedCoef {
-                mantissa: if d.negative { i32::MIN } else { i32::MAX },
-                shift: 0,
-            };
+            return FixedCoef::from_parts(if d.negative { i32::MIN } else { i32::MAX }, 0);
         };
         // |x| = m · 2^e with 2^top ≤ m < 2^(top + 1): floor(log2 |x|) = top + e.
         let top = (63 - m.leading_zeros()) as i32;
@@ -205,15 +227,36 @@ impl FixedCoef {
         } else {
             (m + (1u64 << (-t - 1))) >> -t
         };
-        let mantissa = signed_saturated(d.negative, magnitude);
-        FixedCoef { mantissa, shift }
+        FixedCoef::from_parts(signed_saturated(d.negative, magnitude), shift)
+    }
+
+    /// The parameter `mantissa · 2^−shift` (`shift ≤ 62`), reduced, with its [`Kind`].
+    const fn from_parts(mut mantissa: i32, mut shift: u32) -> Self {
+        while mantissa != 0 && mantissa & 1 == 0 && shift > 0 {
+            mantissa >>= 1;
+            shift -= 1;
+        }
+        let kind = if shift >= 32 {
+            Kind::High
+        } else if shift == 0 {
+            Kind::Integer
+        } else if mantissa == 1 {
+            Kind::PowerOfTwo
+        } else {
+            Kind::Split
+        };
+        FixedCoef {
+            mantissa,
+            shift: shift as u8,
+            kind,
+        }
     }
 
     /// `x · self`, rounded to nearest and saturated: `round(x · mantissa / 2^shift)`, ties
     /// toward +∞. Two implementations with the same result bit for bit (tested at every
     /// shift): on 32-bit words for 32-bit targets, on one 64-bit word elsewhere (where that
     /// is the faster one).
-    #[inline]
+    #[inline(always)]
     pub fn scale(self, x: Fixed) -> Fixed {
         #[cfg(target_pointer_width = "32")]
         {
@@ -239,44 +282,57 @@ impl FixedCoef {
 
     /// [`scale`](Self::scale) on 32-bit words: what a 32-bit core (Cortex-M) runs, where a
     /// variable 64-bit shift is a branchy sequence of a dozen instructions.
-    #[inline]
+    #[inline(always)]
     pub fn scale_halves(self, x: Fixed) -> Fixed {
-        let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-        if self.shift >= 32 {
-            // The common case (every parameter below 0.25 in magnitude), with the result of
-            // `scale_wide`: |wide| < 2³¹ · 2³⁰ = 2⁶¹, so the
-            // rounded quotient is below 2²⁹ in magnitude and never saturates, and
-            // (wide + 2^(s−1)) >> s = ((wide + 2^(s−1)) >> 32) >> (s − 32) (floor division
-            // composes). For s ≥ 33 the rounding term is a multiple of 2³², so it is added to
-            // the high word alone.
-            let hi = if self.shift == 32 {
-                ((wide + (1i64 << 31)) >> 32) as i32
-            } else {
-                ((wide >> 32) as i32) + (1i32 << (self.shift - 33))
-            };
-            return Fixed::from_bits(hi >> (self.shift - 32));
+        let s = self.shift as u32;
+        match self.kind {
+            Kind::High => {
+                // |wide| < 2³¹ · 2³⁰ = 2⁶¹, so the rounded quotient is below 2²⁹ in magnitude
+                // and never saturates, and (wide + 2^(s−1)) >> s = ((wide + 2^(s−1)) >> 32)
+                // >> (s − 32) (floor division composes). For s ≥ 33 the rounding term is a
+                // multiple of 2³², so it is added to the high word alone.
+                let wide = (x.to_bits() as i64) * (self.mantissa as i64);
+                let hi = if s == 32 {
+                    ((wide + (1i64 << 31)) >> 32) as i32
+                } else {
+                    ((wide >> 32) as i32) + (1i32 << (s - 33))
+                };
+                Fixed::from_bits(hi >> (s - 32))
+            }
+            Kind::PowerOfTwo => {
+                // x = q · 2^s + r with 0 ≤ r < 2^s: floor((x + 2^(s−1)) / 2^s) = q + [r ≥
+                // 2^(s−1)], and that comparison is bit s − 1 of x. |q| < 2³⁰: no overflow.
+                let bits = x.to_bits();
+                Fixed::from_bits((bits >> s) + ((bits >> (s - 1)) & 1))
+            }
+            Kind::Integer => {
+                let wide = (x.to_bits() as i64) * (self.mantissa as i64);
+                Fixed::from_bits(fit_halves(wide as i32, (wide >> 32) as i32))
+            }
+            Kind::Split => {
+                // Shifts 1..=31, on the two 32-bit halves (no variable 64-bit shift): the
+                // rounding term 2^(s−1) enters the low word with its carry, then the halves
+                // shift right. |wide| ≤ 2⁶¹ keeps the high word's increment from overflowing.
+                let wide = (x.to_bits() as i64) * (self.mantissa as i64);
+                let (lo, carry) = (wide as u32).overflowing_add(1u32 << (s - 1));
+                let hi = ((wide >> 32) as i32) + i32::from(carry);
+                let q_lo = (lo >> s) | ((hi as u32) << (32 - s));
+                Fixed::from_bits(fit_halves(q_lo as i32, hi >> s))
+            }
         }
-        if self.shift > 0 {
-            // Shifts 1..=31, on the two 32-bit halves (no variable 64-bit shift): the rounding
-            // term 2^(s−1) enters the low word with its carry, then the halves shift right.
-            // |wide| ≤ 2⁶¹ keeps the high word's increment from overflowing.
-            let s = self.shift;
-            let (lo, carry) = (wide as u32).overflowing_add(1u32 << (s - 1));
-            let hi = ((wide >> 32) as i32) + i32::from(carry);
-            let q_lo = (lo >> s) | ((hi as u32) << (32 - s));
-            let q_hi = hi >> s;
-            // The quotient fits an i32 iff its high word extends its low word's sign.
-            let bits = if q_hi == (q_lo as i32) >> 31 {
-                q_lo as i32
-            } else if q_hi < 0 {
-                i32::MIN
-            } else {
-                i32::MAX
-            };
-            return Fixed::from_bits(bits);
-        }
-        // Shift 0: the product itself.
-        Fixed::from_bits(saturate_bits(wide))
+    }
+}
+
+/// The 64-bit number with halves `hi:lo`, saturated to an `i32`: it fits iff its high word
+/// extends the low word's sign.
+#[inline]
+fn fit_halves(lo: i32, hi: i32) -> i32 {
+    if hi == lo >> 31 {
+        lo
+    } else if hi < 0 {
+        i32::MIN
+    } else {
+        i32::MAX
     }
 }
 
@@ -507,7 +563,7 @@ impl Scalar for Fixed {
         FixedCoef::new(x)
     }
 
-    #[inline]
+    #[inline(always)]
     fn mul_coef(self, c: FixedCoef) -> Fixed {
         c.scale(self)
     }
@@ -642,12 +698,12 @@ impl Scalar for f32 {
 mod tests {
 
     /// The general formula of `FixedCoef::scale`, at every shift.
-    fn scale_reference(c: FixedCoef, x: Fixed) -> Fixed {
-        let wide = (x.to_bits() as i64) * (c.mantissa as i64);
-        let rounded = if c.shift == 0 {
+    fn scale_reference(mantissa: i32, shift: u32, x: Fixed) -> Fixed {
+        let wide = (x.to_bits() as i64) * (mantissa as i64);
+        let rounded = if shift == 0 {
             wide
         } else {
-            (wide + (1i64 << (c.shift - 1))) >> c.shift
+            (wide + (1i64 << (shift - 1))) >> shift
         };
         Fixed::from_bits(saturate_bits(rounded))
     }
@@ -663,28 +719,61 @@ mod tests {
         };
         let mantissa_max = (1i32 << 30) - 1;
         let edges_x = [i32::MIN, i32::MIN + 1, -1, 0, 1, i32::MAX - 1, i32::MAX];
-        let edges_m = [-mantissa_max, -1, 0, 1, mantissa_max, 1 << 29, -(1 << 29)];
+        // With trailing zero bits too: the reduced form and its kinds.
+        let edges_m = [
+            -mantissa_max,
+            -1,
+            0,
+            1,
+            2,
+            mantissa_max,
+            1 << 29,
+            -(1 << 29),
+            3 << 20,
+            -(5 << 11),
+        ];
         for shift in 0..=MAX_COEF_SHIFT {
             for &m in &edges_m {
                 for &x in &edges_x {
-                    let c = FixedCoef { mantissa: m, shift };
+                    let c = FixedCoef::from_parts(m, shift);
                     let x = Fixed::from_bits(x);
-                    let r = scale_reference(c, x);
+                    let r = scale_reference(m, shift, x);
                     assert_eq!(c.scale_halves(x), r, "{m} >> {shift}, {x:?}");
                     assert_eq!(c.scale_wide(x), r, "{m} >> {shift}, {x:?}");
                 }
             }
-            for _ in 0..20_000 {
-                let m = (next() as i32) % mantissa_max;
+            for k in 0..20_000 {
+                // Every other mantissa with a random number of trailing zeros.
+                let zeros = if k % 2 == 0 { 0 } else { next() % 30 };
+                let m = ((next() as i32) % mantissa_max) & !((1i32 << zeros) - 1);
                 let x = Fixed::from_bits(next() as i32);
-                let c = FixedCoef { mantissa: m, shift };
-                let r = scale_reference(c, x);
+                let c = FixedCoef::from_parts(m, shift);
+                let r = scale_reference(m, shift, x);
                 assert_eq!(c.scale_halves(x), r, "{m} >> {shift}, {x:?}");
                 assert_eq!(c.scale_wide(x), r, "{m} >> {shift}, {x:?}");
             }
         }
     }
     use super::*;
+
+    #[test]
+    fn parameters_take_the_cheapest_exact_way() {
+        let kind = |x: f64| FixedCoef::new(x).kind;
+        assert_eq!(kind(0.5), Kind::PowerOfTwo);
+        assert_eq!(kind(0.25), Kind::PowerOfTwo);
+        assert_eq!(kind(5.0), Kind::Integer);
+        assert_eq!(kind(-3.0), Kind::Integer);
+        assert_eq!(kind(1.0), Kind::Integer);
+        assert_eq!(kind(0.02), Kind::High);
+        assert_eq!(kind(0.975), Kind::Split);
+        assert_eq!(kind(-0.5), Kind::Split);
+        // The reduced form has the value of the 30-bit one.
+        assert_eq!(FixedCoef::new(0.5), FixedCoef::from_parts(1 << 29, 30));
+        assert_eq!(
+            FixedCoef::new(5.0).scale(Fixed::from_f64(1.5)),
+            Fixed::from_f64(7.5)
+        );
+    }
 
     #[test]
     fn constants_round_to_nearest() {
@@ -702,10 +791,7 @@ mod tests {
     /// versions must give the very same bits.
     fn coef_by_float(x: f64) -> FixedCoef {
         if x.is_nan() || x == 0.0 {
-            return FixedCoef {
-                mantissa: 0,
-                shift: 0,
-            };
+            return FixedCoef::from_parts(0, 0);
         }
         let limit = (1u64 << 30) as f64;
         let mut shift = MAX_COEF_SHIFT;
@@ -713,10 +799,7 @@ mod tests {
             shift -= 1;
         }
         let scaled = libm::round(x * ((1u64 << shift) as f64));
-        FixedCoef {
-            mantissa: scaled as i32,
-            shift,
-        }
+        FixedCoef::from_parts(scaled as i32, shift)
     }
 
     fn fixed_by_fixed_crate(x: f64) -> Fixed {

@@ -28,6 +28,7 @@
 mod elf;
 mod host_perf;
 mod perf;
+mod profile;
 mod size;
 
 use std::io::{BufRead, BufReader};
@@ -59,7 +60,10 @@ fn main() -> ExitCode {
         Some("perf") => match args.get(1).map(String::as_str) {
             None => perf(),
             Some("fixed") => perf_fixed(),
-            Some(other) => Err(format!("perf takes nothing or `fixed`, not {other:?}")),
+            Some("profile") => perf_profile(),
+            Some(other) => Err(format!(
+                "perf takes nothing, `fixed` or `profile`, not {other:?}"
+            )),
         },
         Some("fuzz") => match args.get(1).map(|a| a.parse::<u32>()) {
             None => fuzz(30),
@@ -90,6 +94,7 @@ fn usage() -> &'static str {
        size       firmware flash, static RAM and stack high-water mark against the budgets\n  \
        perf       instructions per robot step on the firmware under QEMU: fixed, f64, f32; M4 fixed\n  \
        perf fixed the Cortex-M3 fixed-point image alone, by part (quick: a change's cost)\n  \
+       perf profile  instructions per robot step of the default image, by function\n  \
        fuzz [S]   fuzz the hil-protocol frame decoder for S seconds (default 30)"
 }
 
@@ -362,6 +367,22 @@ fn perf_fixed() -> Result<(), String> {
         firmware_cargo().args(["build", "--release"]),
     )?;
     perf::report_fixed(&image, &root().join("scenarios/rescue.toml"))
+}
+
+/// `cargo xtask perf profile`: the default image's instructions per robot step, by function
+/// (`profile.rs`), written to runs/perf/profile.md.
+fn perf_profile() -> Result<(), String> {
+    ensure_targets(&[FIRMWARE_TARGET])?;
+    qemu_available()?;
+    run(
+        "firmware: cargo build --release",
+        firmware_cargo().args(["build", "--release"]),
+    )?;
+    profile::report(
+        &firmware_image(),
+        &root().join("scenarios/rescue.toml"),
+        &root().join("runs/perf/profile.md"),
+    )
 }
 
 fn perf() -> Result<(), String> {

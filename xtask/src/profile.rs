@@ -1,0 +1,209 @@
+//! `cargo xtask perf profile`: where the firmware's instructions go, per function.
+//!
+//! QEMU logs every translation block it translates (`-d in_asm`: the guest address of each of
+//! its instructions) and every block it executes (`-d exec,nochain`: block chaining off, so
+//! each execution is logged). Executions times instructions per block is the count of every
+//! executed instruction address; each address belongs to the function symbol below it in the
+//! image (code folded by the linker under several names is shown under all of them).
+//!
+//! The rescue episode runs twice on the same image, for `short` and `long` robot steps, and
+//! the table is the difference divided by `long - short`: the instructions of one robot step,
+//! without the boot, the handshake and the configuration, which both runs share. No `-icount`:
+//! QEMU counts each guest instruction once either way.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+
+use brain_core::Fixed;
+use host_sim::link::QemuMachine;
+use host_sim::scenario::Scenario;
+
+use crate::elf::Elf;
+use crate::size::{Qemu, bytes, episode};
+
+/// Executed instructions per guest address, from one QEMU `-d exec,nochain,in_asm` log.
+fn executed(log: &Path) -> Result<HashMap<u32, u64>, String> {
+    let f = std::fs::File::open(log).map_err(|e| format!("{}: {e}", log.display()))?;
+    // Block start → the addresses of its instructions (the latest translation wins), and
+    // block start → executions.
+    let mut blocks: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut runs: HashMap<u32, u64> = HashMap::new();
+    let mut translating: Option<Vec<u32>> = None;
+    for line in BufReader::new(f).lines() {
+        let line = line.map_err(|e| format!("{}: {e}", log.display()))?;
+        if line.starts_with("IN:") {
+            translating = Some(Vec::new());
+        } else if let Some(addr) = line.strip_prefix("0x").and_then(|r| r.split(':').next()) {
+            if let (Some(list), Ok(a)) = (translating.as_mut(), u32::from_str_radix(addr, 16)) {
+                list.push(a);
+            }
+        } else if line.starts_with("Trace ") {
+            // `Trace 0: 0x7f.. [00800400/000000f0/00000110/ff020200] name`: the second field
+            // in brackets is the block's guest address.
+            let pc = line
+                .split('[')
+                .nth(1)
+                .and_then(|r| r.split('/').nth(1))
+                .and_then(|h| u32::from_str_radix(h, 16).ok())
+                .ok_or_else(|| format!("{}: cannot read {line:?}", log.display()))?;
+            if let Some(list) = translating.take().filter(|l| !l.is_empty()) {
+                blocks.insert(pc, list);
+            }
+            *runs.entry(pc).or_default() += 1;
+        }
+    }
+    let mut per_addr: HashMap<u32, u64> = HashMap::new();
+    for (pc, n) in runs {
+        for &a in blocks.get(&pc).map(Vec::as_slice).unwrap_or_default() {
+            *per_addr.entry(a).or_default() += n;
+        }
+    }
+    Ok(per_addr)
+}
+
+/// The image's functions as (start address, names), sorted by address.
+fn functions(image: &Path) -> Result<Vec<(u32, String)>, String> {
+    let bytes = std::fs::read(image).map_err(|e| format!("{}: {e}", image.display()))?;
+    let elf = Elf::parse(&bytes)?;
+    let text = elf
+        .sections
+        .iter()
+        .find(|s| s.name == ".text")
+        .ok_or("no .text section")?;
+    let mut by_addr: HashMap<u32, Vec<String>> = HashMap::new();
+    for s in &elf.symbols {
+        // Thumb code addresses have bit 0 set; `$t`/`$d` are mapping symbols, not names.
+        let addr = s.value & !1;
+        if addr < text.addr || addr >= text.addr + text.size || s.name.starts_with('$') {
+            continue;
+        }
+        let name = format!("{:#}", rustc_demangle::demangle(&s.name));
+        let names = by_addr.entry(addr).or_default();
+        if !names.contains(&name) {
+            names.push(name);
+        }
+    }
+    let mut out: Vec<(u32, String)> = by_addr
+        .into_iter()
+        .map(|(a, mut n)| {
+            n.sort();
+            (a, n.join(" = "))
+        })
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+/// Executed instructions per function.
+fn per_function(per_addr: &HashMap<u32, u64>, funcs: &[(u32, String)]) -> HashMap<String, u64> {
+    let mut out: HashMap<String, u64> = HashMap::new();
+    for (&a, &n) in per_addr {
+        let at = funcs.partition_point(|(start, _)| *start <= a);
+        let name = match at {
+            0 => "(before the first symbol)".to_string(),
+            k => funcs[k - 1].1.clone(),
+        };
+        *out.entry(name).or_default() += n;
+    }
+    out
+}
+
+/// Runs the rescue episode for `steps` robot steps with QEMU's execution log, and counts.
+fn run(image: &Path, scenario: &Scenario, steps: u32) -> Result<HashMap<u32, u64>, String> {
+    let dir = std::env::temp_dir().join(format!("flybrain-profile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let log = dir.join(format!("exec-{steps}.log"));
+    let log_arg = log.display().to_string();
+    let extra = ["-d", "exec,nochain,in_asm", "-D", log_arg.as_str()];
+    let mut s = scenario.clone();
+    s.robot_steps = steps;
+    println!("xtask: rescue episode, {steps} robot steps, under QEMU with its execution log");
+    let mut q = Qemu::start_with(image, QemuMachine::Lm3s6965evb, &extra, None, true)?;
+    let ep = episode::<Fixed>(&mut q, &s)?;
+    q.quit()?;
+    drop(q);
+    if let Some(step) = ep.first_mismatch {
+        return Err(format!(
+            "robot step {step}: the firmware's state differs from the in-process brain's"
+        ));
+    }
+    if ep.robot_steps != steps {
+        return Err(format!(
+            "the episode ended after {} robot steps, not {steps}",
+            ep.robot_steps
+        ));
+    }
+    let counts = executed(&log);
+    let _ = std::fs::remove_dir_all(&dir);
+    counts
+}
+
+/// Profiles `image` on the rescue scenario and writes the table to `out`.
+pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
+    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let (short, long) = (4u32, 14u32);
+    let funcs = functions(image)?;
+    let a = per_function(&run(image, &s, short)?, &funcs);
+    let b = per_function(&run(image, &s, long)?, &funcs);
+    let span = (long - short) as f64;
+    let mut rows: Vec<(String, f64)> = b
+        .iter()
+        .map(|(name, &n)| {
+            let before = a.get(name).copied().unwrap_or(0);
+            (name.clone(), (n as f64 - before as f64) / span)
+        })
+        .filter(|(_, per_step)| *per_step >= 0.5)
+        .collect();
+    rows.sort_by(|x, y| y.1.total_cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
+    let total: f64 = rows.iter().map(|r| r.1).sum();
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "Instructions per robot step by function: rescue scenario, robot steps {} to {} \
+         (the difference of a {long}- and a {short}-step run), `{}` under `qemu-system-arm \
+         -machine lm3s6965evb -d exec,nochain,in_asm`. Inlined code counts in the function \
+         it is inlined into.\n",
+        short + 1,
+        long,
+        image
+            .file_name()
+            .map(|n| n.to_string_lossy())
+            .unwrap_or_default(),
+    );
+    let _ = writeln!(t, "| instructions per robot step | share | function |");
+    let _ = writeln!(t, "|---:|---:|---|");
+    let mut shown = 0.0;
+    for (name, n) in &rows {
+        if *n / total < 0.002 {
+            break;
+        }
+        shown += n;
+        let _ = writeln!(
+            t,
+            "| {} | {:.1} % | `{}` |",
+            bytes(n.round() as u32),
+            100.0 * n / total,
+            name.replace('|', "\\|")
+        );
+    }
+    let _ = writeln!(
+        t,
+        "| {} | {:.1} % | the rest |",
+        bytes((total - shown).round() as u32),
+        100.0 * (total - shown) / total
+    );
+    let _ = writeln!(
+        t,
+        "| **{}** | 100 % | **total** |",
+        bytes(total.round() as u32)
+    );
+    println!("\n{t}");
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    std::fs::write(out, &t).map_err(|e| format!("{}: {e}", out.display()))?;
+    println!("xtask: written to {}", out.display());
+    Ok(())
+}
