@@ -167,8 +167,8 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
 
     /// One network step under the given drive levels (each clamped to `[0, 1]`).
     pub fn step(&mut self, drives: &[S; N], observer: &mut impl Observer<S>) {
-        let s_in = self.input_syn.map(|syn| syn.s);
-        let s_wta = self.wta_syn.map(|syn| syn.s);
+        let s_in: [S; N] = core::array::from_fn(|k| self.input_syn[k].s);
+        let s_wta: [S; N] = core::array::from_fn(|k| self.wta_syn[k].s);
         let p = &self.neuron;
         for (i, n) in self.input.iter_mut().enumerate() {
             let drive = drives[i].clamp_to(S::ZERO, S::ONE);

@@ -23,9 +23,14 @@ impl Digest {
     /// Mixes in one word.
     #[inline]
     pub fn word(&mut self, w: u64) {
-        for b in w.to_le_bytes() {
-            self.0 ^= b as u64;
+        // The little-endian bytes of `w`, lowest first, by shifting (`to_le_bytes` would be
+        // the same bytes through an array iterator, a call per byte on a Cortex-M at
+        // `opt-level = "z"`).
+        let mut rest = w;
+        for _ in 0..8 {
+            self.0 ^= rest & 0xff;
             self.0 = self.0.wrapping_mul(PRIME);
+            rest >>= 8;
         }
     }
 

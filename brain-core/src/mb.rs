@@ -258,11 +258,11 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
             for (count, &spiked) in out.odor_spikes.iter_mut().zip(&self.odor_spiked) {
                 *count = count.saturating_add(u16::from(spiked));
             }
-            let [p, r, e, a] = self.other_spiked.map(u16::from);
-            out.punishment_spikes = out.punishment_spikes.saturating_add(p);
-            out.reward_spikes = out.reward_spikes.saturating_add(r);
-            out.escape_spikes = out.escape_spikes.saturating_add(e);
-            out.approach_spikes = out.approach_spikes.saturating_add(a);
+            let [p, r, e, a] = self.other_spiked;
+            out.punishment_spikes = out.punishment_spikes.saturating_add(u16::from(p));
+            out.reward_spikes = out.reward_spikes.saturating_add(u16::from(r));
+            out.escape_spikes = out.escape_spikes.saturating_add(u16::from(e));
+            out.approach_spikes = out.approach_spikes.saturating_add(u16::from(a));
             observer.mb_step(self);
         }
         out.reaction = self.read_out(out.escape_spikes, out.approach_spikes);
@@ -282,7 +282,7 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
     /// One network step with the given external currents of the sensory neurons.
     fn network_step(&mut self, odor_current: &[S; O], punishment_current: S, reward_current: S) {
         // Synaptic currents from the activations left by the previous step (§3).
-        let s_odor = self.odor_syn.map(|syn| syn.s);
+        let s_odor: [S; O] = core::array::from_fn(|k| self.odor_syn[k].s);
         let (s_pun, s_rew) = (self.punishment_syn.s, self.reward_syn.s);
         let (s_esc, s_app) = (self.escape_syn.s, self.approach_syn.s);
         let i_escape = self.w_excitatory * s_pun

@@ -138,10 +138,11 @@ impl<S: Scalar> Izhikevich<S> {
     }
 
     /// Advances one network step under input current `i`; returns whether it spiked.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
-        let mut spiked = false;
-        for _ in 0..p.substeps {
+        let mut spiked = self.euler_step(p, i);
+        // `substeps ≥ 1` (`NeuronParams::new`): the first Euler step is above.
+        for _ in 1..p.substeps {
             spiked |= self.euler_step(p, i);
         }
         spiked
