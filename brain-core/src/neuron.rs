@@ -150,11 +150,13 @@ impl<S: Scalar> Izhikevich<S> {
 
     /// One Euler step of length `h / substeps`; returns whether it ended in a spike.
     ///
-    /// Out of line on purpose: each parameter is loaded where it is used, once per Euler step.
-    /// Inlined into [`step`](Self::step)'s loop, the compiler hoists all twelve out of it and
-    /// spills them to the stack on every call, for a loop that runs once (one sub-step, the
-    /// default): 40 more instructions per neuron update on a Cortex-M3.
-    #[inline(never)]
+    /// Out of line on 32-bit targets, on purpose: each parameter is loaded where it is used,
+    /// once per Euler step. Inlined into [`step`](Self::step)'s loop, the compiler hoists all
+    /// twelve out of it and spills them to the stack on every call, for a loop that runs once
+    /// (one sub-step, the default): 40 more instructions per neuron update on a Cortex-M3. A
+    /// 64-bit host has the registers, and inlines it.
+    #[cfg_attr(target_pointer_width = "32", inline(never))]
+    #[cfg_attr(not(target_pointer_width = "32"), inline)]
     fn euler_step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
         let (v, u) = (self.v, self.u);
         // At the start of an Euler step v_min ≤ v < v_peak (a crossing is reset at once), so
