@@ -156,7 +156,7 @@ impl<S: Scalar> Izhikevich<S> {
     /// (one sub-step, the default): 40 more instructions per neuron update on a Cortex-M3. A
     /// 64-bit host has the registers, and inlines it.
     #[cfg_attr(target_pointer_width = "32", inline(never))]
-    #[cfg_attr(not(target_pointer_width = "32"), inline)]
+    #[cfg_attr(not(target_pointer_width = "32"), inline(always))]
     fn euler_step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
         let (v, u) = (self.v, self.u);
         // At the start of an Euler step v_min ≤ v < v_peak (a crossing is reset at once), so
