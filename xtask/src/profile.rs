@@ -207,3 +207,41 @@ pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
     println!("xtask: written to {}", out.display());
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A log as QEMU writes it: a block translated once and run three times, another run once.
+    const LOG: &str = "\
+----------------
+IN: f
+0x00000100:  b580       push     {r7, lr}
+0x00000102:  466f       mov      r7, sp
+
+Trace 0: 0x7f0000000100 [00800400/00000100/00000110/ff020200] f
+Trace 0: 0x7f0000000100 [00800400/00000100/00000110/ff020200] f
+----------------
+IN: g
+0x00000200:  bd80       pop      {r7, pc}
+
+Trace 0: 0x7f0000000240 [00800400/00000200/00000110/ff020200] g
+Trace 0: 0x7f0000000100 [00800400/00000100/00000110/ff020200] f
+";
+
+    #[test]
+    fn executions_times_block_instructions_per_address() {
+        let path =
+            std::env::temp_dir().join(format!("flybrain-profile-test-{}", std::process::id()));
+        std::fs::write(&path, LOG).unwrap();
+        let per_addr = executed(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        assert_eq!(per_addr.get(&0x100), Some(&3));
+        assert_eq!(per_addr.get(&0x102), Some(&3));
+        assert_eq!(per_addr.get(&0x200), Some(&1));
+        let funcs = vec![(0x100, "f".to_string()), (0x1f0, "g".to_string())];
+        let by_fn = per_function(&per_addr, &funcs);
+        assert_eq!(by_fn.get("f"), Some(&6));
+        assert_eq!(by_fn.get("g"), Some(&1));
+    }
+}
