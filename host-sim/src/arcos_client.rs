@@ -767,7 +767,7 @@ impl Robot for ArcosRobot {
             let head = Command::Head(target as i16);
             self.send(Command::Vel(0))?;
             self.send(head)?;
-            let (mut last, mut since, mut retries) = (self.heading_deg(), 0, 0);
+            let mut progress = Progress::new(self.heading_deg());
             cycles += self.phase(|r, n| {
                 if n > 1 && r.sip.stall_bumpers & (stall::LEFT_MOTOR | stall::RIGHT_MOTOR) != 0 {
                     seen |= r.stall_bits();
@@ -779,19 +779,14 @@ impl Robot for ArcosRobot {
                 if wrap_deg(h - target).abs() <= HEADING_DONE_DEG && r.settled() {
                     return Ok(Step::Done);
                 }
-                if wrap_deg(h - last).abs() > 0.05 {
-                    (last, since) = (h, 0);
-                } else {
-                    since += 1;
-                }
-                if since >= STUCK_CYCLES && r.stopped() {
-                    if retries >= RETRIES {
-                        return Ok(Step::Done);
+                let moved = wrap_deg(h - progress.last).abs() > 0.05;
+                match progress.update(h, moved, r.stopped()) {
+                    Stuck::GiveUp => return Ok(Step::Done),
+                    Stuck::Retry => {
+                        r.stats.head_retries += 1;
+                        r.send(head)?;
                     }
-                    retries += 1;
-                    since = 0;
-                    r.stats.head_retries += 1;
-                    r.send(head)?;
+                    Stuck::No => {}
                 }
                 Ok(Step::Going)
             })?;
@@ -807,7 +802,7 @@ impl Robot for ArcosRobot {
             self.send(Command::RVel(0))?;
             self.send(Command::SetV(speed))?;
             self.send(Command::Move(cmd.forward_mm))?;
-            let (mut last, mut since, mut retries) = (0.0f64, 0, 0);
+            let mut progress = Progress::new(0.0);
             cycles += self.phase(|r, n| {
                 let (x, y, _) = r.raw_pose();
                 let d = (x - x0) * c0 + (y - y0) * s0;
@@ -822,20 +817,14 @@ impl Robot for ArcosRobot {
                 if left.abs() <= MOVE_DONE_MM && r.settled() {
                     return Ok(Step::Done);
                 }
-                if (d - last).abs() > 1.0 {
-                    (last, since) = (d, 0);
-                } else {
-                    since += 1;
-                }
-                if since >= STUCK_CYCLES && r.stopped() {
-                    if retries >= RETRIES {
-                        return Ok(Step::Done);
+                match progress.update(d, (d - progress.last).abs() > 1.0, r.stopped()) {
+                    Stuck::GiveUp => return Ok(Step::Done),
+                    Stuck::Retry => {
+                        r.stats.move_retries += 1;
+                        r.send(Command::SetV(speed))?;
+                        r.send(Command::Move(left.round().clamp(-32767.0, 32767.0) as i16))?;
                     }
-                    retries += 1;
-                    since = 0;
-                    r.stats.move_retries += 1;
-                    r.send(Command::SetV(speed))?;
-                    r.send(Command::Move(left.round().clamp(-32767.0, 32767.0) as i16))?;
+                    Stuck::No => {}
                 }
                 Ok(Step::Going)
             })?;
@@ -936,9 +925,87 @@ fn open_serial(path: &str, baud: u32) -> Result<Box<dyn Port>, RobotError> {
     Ok(Box::new(port))
 }
 
+/// The progress of one motion phase (a turn in degrees, a drive in mm): tells a robot that
+/// stands short of its goal from one that moves, and counts the retries.
+struct Progress {
+    /// Where the robot was when it last made progress.
+    last: f64,
+    /// SIP cycles since then.
+    since: u32,
+    retries: u32,
+}
+
+/// What [`Progress::update`] found.
+enum Stuck {
+    /// Moving, or not stopped long enough to tell.
+    No,
+    /// Stopped for [`STUCK_CYCLES`]: send the command again.
+    Retry,
+    /// Stuck after [`RETRIES`] retries: the phase ends.
+    GiveUp,
+}
+
+impl Progress {
+    fn new(at: f64) -> Self {
+        Progress {
+            last: at,
+            since: 0,
+            retries: 0,
+        }
+    }
+
+    /// One SIP cycle at `now`; `moved`: whether `now` is progress since [`Progress::last`].
+    fn update(&mut self, now: f64, moved: bool, stopped: bool) -> Stuck {
+        if moved {
+            (self.last, self.since) = (now, 0);
+        } else {
+            self.since += 1;
+        }
+        if self.since < STUCK_CYCLES || !stopped {
+            return Stuck::No;
+        }
+        if self.retries >= RETRIES {
+            return Stuck::GiveUp;
+        }
+        self.retries += 1;
+        self.since = 0;
+        Stuck::Retry
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stopped_robot_is_retried_then_given_up() {
+        let mut p = Progress::new(0.0);
+        // Moving: never stuck, however long.
+        for k in 1..=3 * STUCK_CYCLES {
+            assert!(matches!(p.update(k as f64, true, true), Stuck::No));
+        }
+        // Standing but not yet stopped (decelerating): not stuck either.
+        for _ in 0..2 * STUCK_CYCLES {
+            assert!(matches!(p.update(30.0, false, false), Stuck::No));
+        }
+        // Stopped after standing that long: retried at once, then every STUCK_CYCLES
+        // cycles, RETRIES times in all; then the phase ends.
+        let mut retried_at = Vec::new();
+        let mut gave_up_at = None;
+        for cycle in 0..10 * STUCK_CYCLES {
+            match p.update(30.0, false, true) {
+                Stuck::No => {}
+                Stuck::Retry => retried_at.push(cycle),
+                Stuck::GiveUp => {
+                    gave_up_at = Some(cycle);
+                    break;
+                }
+            }
+        }
+        let expected: Vec<u32> = (0..RETRIES).map(|k| k * STUCK_CYCLES).collect();
+        assert_eq!(retried_at, expected);
+        assert_eq!(gave_up_at, Some(RETRIES * STUCK_CYCLES));
+    }
 
     #[test]
     fn robot_specs_parse_and_print() {
