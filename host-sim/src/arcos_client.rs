@@ -394,14 +394,7 @@ impl ArcosRobot {
                     self.rx_pos = 0;
                     self.rx_len = n;
                 }
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        io::ErrorKind::WouldBlock
-                            | io::ErrorKind::TimedOut
-                            | io::ErrorKind::Interrupted
-                    ) =>
-                {
+                Err(e) if crate::link::nothing_yet(&e) => {
                     return Ok(None);
                 }
                 Err(e) => return Err(e.into()),

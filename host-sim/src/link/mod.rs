@@ -377,13 +377,7 @@ impl<T: Read + Write + Send> FramedLink<T> {
                     self.rx_pos = 0;
                     self.rx_len = n;
                 }
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        std::io::ErrorKind::WouldBlock
-                            | std::io::ErrorKind::TimedOut
-                            | std::io::ErrorKind::Interrupted
-                    ) => {}
+                Err(e) if nothing_yet(&e) => {}
                 Err(e) => return Err(e.into()),
             }
         }
@@ -631,6 +625,17 @@ pub fn open_tcp(addr: &str, preset: Preset, seed: u64) -> Result<FramedLink<TcpS
         RetryPolicy::LINE,
         preset,
         seed,
+    )
+}
+
+/// Whether a read error only means that no byte has come yet (a read timeout, a
+/// non-blocking socket, a signal): read again.
+pub(crate) fn nothing_yet(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::WouldBlock
+            | std::io::ErrorKind::TimedOut
+            | std::io::ErrorKind::Interrupted
     )
 }
 
