@@ -89,7 +89,7 @@ fn usage() -> &'static str {
     "usage: cargo xtask <command>\n\
      \n\
      commands:\n  \
-       test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU\n  \
+       test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU,\n             its size and instruction budgets, 20 s of fuzzing\n  \
        firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb, netduinoplus2)\n  \
        size       firmware flash, static RAM and stack high-water mark against the budgets\n  \
        perf       instructions per robot step on the firmware under QEMU: fixed, f64, f32; M4 fixed\n  \
@@ -245,8 +245,10 @@ fn test() -> Result<(), String> {
             &require,
             &mut totals,
         )?;
-        // After the firmware tests: an image over its budget fails CI too.
+        // After the firmware tests: an image over its budgets fails CI too, and so does a
+        // robot step over its instruction budget.
         size_report()?;
+        perf_fixed_with(true)?;
         ensure_targets(&CORE_TARGETS)?;
         for target in CORE_TARGETS {
             run(
@@ -348,11 +350,15 @@ fn size() -> Result<(), String> {
     size_report()
 }
 
-/// Builds the `cycles` images of the three scalars and the STM32F405 `cycles` image (copied
-/// aside), then the default images again, and measures them (`perf.rs`).
 /// `cargo xtask perf fixed`: the Cortex-M3 fixed-point image alone, its per-part table (what
 /// a change to the core costs, in seconds). Leaves the default image built.
 fn perf_fixed() -> Result<(), String> {
+    perf_fixed_with(false)
+}
+
+/// [`perf_fixed`], and with `budget` fails when the mean robot step is over
+/// [`perf::STEP_BUDGET`] (what `cargo xtask test` runs).
+fn perf_fixed_with(budget: bool) -> Result<(), String> {
     ensure_targets(&[FIRMWARE_TARGET])?;
     qemu_available()?;
     run(
@@ -366,7 +372,7 @@ fn perf_fixed() -> Result<(), String> {
         "firmware: cargo build --release",
         firmware_cargo().args(["build", "--release"]),
     )?;
-    perf::report_fixed(&image, &root().join("scenarios/rescue.toml"))
+    perf::report_fixed(&image, &root().join("scenarios/rescue.toml"), budget)
 }
 
 /// `cargo xtask perf profile`: the default image's instructions per robot step, by function
@@ -385,6 +391,8 @@ fn perf_profile() -> Result<(), String> {
     )
 }
 
+/// Builds the `cycles` images of the three scalars and the STM32F405 `cycles` image (copied
+/// aside), then the default images again, and measures them (`perf.rs`).
 fn perf() -> Result<(), String> {
     ensure_targets(&[FIRMWARE_TARGET, STM32_TARGET])?;
     qemu_available()?;

@@ -332,9 +332,16 @@ fn rescue_scenario(scenario: &Path) -> Result<Scenario, String> {
     Ok(s)
 }
 
+/// The budget of `cargo xtask test`: mean instructions per robot step of the fixed-point
+/// rescue brain on the Cortex-M3, 5 % above what it measures now (448,721), so a change that
+/// makes the step slower fails CI as one that makes the image larger does
+/// (docs/decisions/0010). Not the goal (`STEP_GOAL`), which it misses by 9×.
+pub const STEP_BUDGET: f64 = 470_000.0;
+
 /// Measures the Cortex-M3 fixed-point image alone and prints its per-part table; fails if
-/// the firmware's state differs from the in-process brain's at any robot step.
-pub fn report_fixed(image: &Path, scenario: &Path) -> Result<(), String> {
+/// the firmware's state differs from the in-process brain's at any robot step, or, with
+/// `budget`, if the mean robot step takes more than [`STEP_BUDGET`] instructions.
+pub fn report_fixed(image: &Path, scenario: &Path, budget: bool) -> Result<(), String> {
     let s = rescue_scenario(scenario)?;
     let m = measure::<Fixed>("fixed", QemuMachine::Lm3s6965evb, image, &s)?;
     if let Some(step) = m.run.first_mismatch {
@@ -354,6 +361,21 @@ pub fn report_fixed(image: &Path, scenario: &Path) -> Result<(), String> {
         m.run.robot_steps
     );
     println!("\n{t}");
+    let total = mean(&m, ROWS - 1);
+    if budget {
+        if total > STEP_BUDGET {
+            return Err(format!(
+                "{} instructions per robot step (mean), over the budget of {}",
+                n(total),
+                n(STEP_BUDGET)
+            ));
+        }
+        println!(
+            "perf: {} instructions per robot step (mean), budget {}: ok",
+            n(total),
+            n(STEP_BUDGET)
+        );
+    }
     Ok(())
 }
 
