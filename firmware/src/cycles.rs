@@ -10,7 +10,7 @@
 //! docs/decisions/0010-instruction-counts.md.
 //!
 //! The counts per part include the reading of the counter (a few instructions per boundary);
-//! the decoding is timed byte by byte (every `FrameDecoder::push`), so its sum carries the
+//! the decoding is timed byte by byte (every `HostMsgDecoder::push`), so its sum carries the
 //! rounding of one tick per byte, unbiased but noisy.
 
 use brain_core::{Observer, Phase};

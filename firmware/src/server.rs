@@ -23,7 +23,7 @@ use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
-    CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameDecoder, FrameError, HostMsg, MAX_FRAME,
+    CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameError, HostMsg, HostMsgDecoder, MAX_FRAME,
     MAX_REPORT, MAX_SHORT_FRAME, PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason,
     check_hello, encode, fnv1a, stop_frame,
 };
@@ -147,7 +147,7 @@ enum Watch {
 /// The server state: the frame decoder, the reply buffers, the brain (if configured) and
 /// the fail-safe's watch.
 pub struct Server {
-    decoder: FrameDecoder,
+    decoder: HostMsgDecoder,
     /// The last `Command` frame (`command_len` bytes), kept to answer a repeated `Sensors`.
     command: [u8; MAX_FRAME],
     /// Length of the frame in `command`; 0: none since `Configure`.
@@ -176,7 +176,7 @@ impl Server {
     /// No brain yet; waiting for the first frame.
     pub const fn new() -> Self {
         Server {
-            decoder: FrameDecoder::new(),
+            decoder: HostMsgDecoder::new(),
             command: [0; MAX_FRAME],
             command_len: 0,
             command_seq: 0,

@@ -4,7 +4,7 @@ use core::fmt;
 
 use serde::de::DeserializeOwned;
 
-use crate::frame::{CRC, CRC_LEN, DELIMITER, MAX_FRAME};
+use crate::frame::{CRC, CRC_LEN, DELIMITER, MAX_FRAME, MAX_HOST_PAYLOAD};
 
 /// Why a frame was dropped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -70,6 +70,15 @@ impl DecoderStats {
 
 /// A decoder sized for every message of this protocol.
 pub type FrameDecoder = Decoder<MAX_FRAME>;
+
+/// The largest decoded frame a core receives: a [`HostMsg`](crate::HostMsg)'s payload and the
+/// CRC.
+pub const MAX_HOST_DECODED: usize = MAX_HOST_PAYLOAD + CRC_LEN;
+
+/// A decoder for the core's end of the line, sized for host messages only: 280 bytes of
+/// buffer instead of [`FrameDecoder`]'s 661, the RAM a microcontroller has to spare. A
+/// longer frame is [`FrameError::Oversize`], as no host message is that long.
+pub type HostMsgDecoder = Decoder<MAX_HOST_DECODED>;
 
 /// A streaming frame decoder, fed one byte at a time as they come off the line.
 ///

@@ -40,7 +40,9 @@ mod frame;
 mod handshake;
 mod msg;
 
-pub use decoder::{Decoder, DecoderStats, FrameDecoder, FrameError};
+pub use decoder::{
+    Decoder, DecoderStats, FrameDecoder, FrameError, HostMsgDecoder, MAX_HOST_DECODED,
+};
 pub use failsafe::{FAILSAFE_TIMEOUT_MS, STOP_FRAME_LEN, stop_frame};
 pub use frame::{
     CRC, CRC_LEN, DELIMITER, EncodeError, MAX_CORE_PAYLOAD, MAX_DECODED, MAX_FRAME,
