@@ -155,16 +155,21 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         for t in &mut self.post_trace {
             *t = p.post_decay * *t;
         }
-        for (i, row) in self.w.iter_mut().enumerate() {
-            for (j, w) in row.iter_mut().enumerate() {
-                let mut next = *w;
-                if post[j] && ltp_open[j] {
-                    next += p.a_plus * self.pre_trace[i];
+        // Without a spike no weight changes: every weight is already inside [0, w_max] (set,
+        // initialised and decayed with the clip), so the clip alone would give it back
+        // unchanged. Most network steps have no spike.
+        if pre.iter().chain(post).any(|&spiked| spiked) {
+            for (i, row) in self.w.iter_mut().enumerate() {
+                for (j, w) in row.iter_mut().enumerate() {
+                    let mut next = *w;
+                    if post[j] && ltp_open[j] {
+                        next += p.a_plus * self.pre_trace[i];
+                    }
+                    if pre[i] {
+                        next -= p.a_minus * self.post_trace[j];
+                    }
+                    *w = next.clamp_to(S::ZERO, p.w_max);
                 }
-                if pre[i] {
-                    next -= p.a_minus * self.post_trace[j];
-                }
-                *w = next.clamp_to(S::ZERO, p.w_max);
             }
         }
         for (t, &spiked) in self.pre_trace.iter_mut().zip(pre) {
