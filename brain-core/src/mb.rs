@@ -91,6 +91,30 @@ impl Default for LtpGate {
     }
 }
 
+/// What [`MushroomBody::robot_step`] knows to be at rest (see
+/// [`Izhikevich::step_unless_at_rest`] and [`AlphaSynapse::step_unless_at_rest`]). Kept for
+/// one robot step: most of the network is silent most of the time.
+#[derive(Clone, Copy, Debug)]
+struct AtRest<const O: usize> {
+    odor: [Option<u64>; O],
+    /// Punishment, reward, Escape, Approach.
+    others: [Option<u64>; 4],
+    odor_syn: [bool; O],
+    /// The synapses of punishment, reward, Escape, Approach.
+    others_syn: [bool; 4],
+}
+
+impl<const O: usize> Default for AtRest<O> {
+    fn default() -> Self {
+        AtRest {
+            odor: [None; O],
+            others: [None; 4],
+            odor_syn: [false; O],
+            others_syn: [false; 4],
+        }
+    }
+}
+
 /// Sensor levels for one robot step, each in `[0, 1]` (values outside are clamped).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MbInput<S, const O: usize = PAPER_ODORS> {
@@ -253,8 +277,9 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         let reward_current = self.g_in * level(input.reward);
 
         let mut out = MbOutput::<O>::default();
+        let mut rest = AtRest::<O>::default();
         for _ in 0..self.steps_per_robot_step {
-            self.network_step(&odor_current, punishment_current, reward_current);
+            self.network_step(&odor_current, punishment_current, reward_current, &mut rest);
             for (count, &spiked) in out.odor_spikes.iter_mut().zip(&self.odor_spiked) {
                 *count = count.saturating_add(u16::from(spiked));
             }
@@ -279,8 +304,15 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         }
     }
 
-    /// One network step with the given external currents of the sensory neurons.
-    fn network_step(&mut self, odor_current: &[S; O], punishment_current: S, reward_current: S) {
+    /// One network step with the given external currents of the sensory neurons (`rest`:
+    /// what is known to be at rest).
+    fn network_step(
+        &mut self,
+        odor_current: &[S; O],
+        punishment_current: S,
+        reward_current: S,
+        rest: &mut AtRest<O>,
+    ) {
         // Synaptic currents from the activations left by the previous step (§3).
         let s_odor: [S; O] = core::array::from_fn(|k| self.odor_syn[k].s);
         let (s_pun, s_rew) = (self.punishment_syn.s, self.reward_syn.s);
@@ -296,22 +328,26 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
 
         let p = &self.neuron;
         for (i, n) in self.odor.iter_mut().enumerate() {
-            self.odor_spiked[i] = n.step(p, odor_current[i]);
+            self.odor_spiked[i] = n.step_unless_at_rest(p, odor_current[i], &mut rest.odor[i]);
         }
-        let pun = self.punishment.step(p, punishment_current);
-        let rew = self.reward.step(p, reward_current);
-        let esc = self.escape.step(p, i_escape);
-        let app = self.approach.step(p, i_approach);
+        let [r_pun, r_rew, r_esc, r_app] = &mut rest.others;
+        let pun = self
+            .punishment
+            .step_unless_at_rest(p, punishment_current, r_pun);
+        let rew = self.reward.step_unless_at_rest(p, reward_current, r_rew);
+        let esc = self.escape.step_unless_at_rest(p, i_escape, r_esc);
+        let app = self.approach.step_unless_at_rest(p, i_approach, r_app);
         self.other_spiked = [pun, rew, esc, app];
 
         let sp = &self.synapse;
-        for (syn, &spiked) in self.odor_syn.iter_mut().zip(&self.odor_spiked) {
-            syn.step(sp, spiked);
+        for (k, syn) in self.odor_syn.iter_mut().enumerate() {
+            syn.step_unless_at_rest(sp, self.odor_spiked[k], &mut rest.odor_syn[k]);
         }
-        self.punishment_syn.step(sp, pun);
-        self.reward_syn.step(sp, rew);
-        self.escape_syn.step(sp, esc);
-        self.approach_syn.step(sp, app);
+        let [r_pun, r_rew, r_esc, r_app] = &mut rest.others_syn;
+        self.punishment_syn.step_unless_at_rest(sp, pun, r_pun);
+        self.reward_syn.step_unless_at_rest(sp, rew, r_rew);
+        self.escape_syn.step_unless_at_rest(sp, esc, r_esc);
+        self.approach_syn.step_unless_at_rest(sp, app, r_app);
 
         let ltp_open = match self.ltp_threshold {
             None => [true; 2],

@@ -148,6 +148,30 @@ impl<S: Scalar> Izhikevich<S> {
         spiked
     }
 
+    /// [`step`](Self::step), skipped where its result is known: `rest` is `Some(i)` when the
+    /// neuron was seen at a fixed point under input `i` (a step that left `v` and `u`
+    /// unchanged, bit for bit, without a spike). The step is a function of `v`, `u`, the input
+    /// and `p` alone, so under the same input (and the same `p`) it would leave them unchanged
+    /// again. A silent neuron with a steady input costs a comparison instead of an Euler step.
+    /// `rest` must start as `None` and go with this neuron and `p` only.
+    #[inline]
+    pub fn step_unless_at_rest(
+        &mut self,
+        p: &NeuronParams<S>,
+        i: S,
+        rest: &mut Option<u64>,
+    ) -> bool {
+        let input = i.to_bits_u64();
+        if *rest == Some(input) {
+            return false;
+        }
+        let (v, u) = (self.v.to_bits_u64(), self.u.to_bits_u64());
+        let spiked = self.step(p, i);
+        let unchanged = self.v.to_bits_u64() == v && self.u.to_bits_u64() == u;
+        *rest = (!spiked && unchanged).then_some(input);
+        spiked
+    }
+
     /// One Euler step of length `h / substeps`; returns whether it ended in a spike.
     ///
     /// Out of line on 32-bit targets, on purpose: each parameter is loaded where it is used,

@@ -64,6 +64,21 @@ impl<S: Scalar> AlphaSynapse<S> {
         }
         self.s += p.inv_tau * (p.e * self.x - self.s);
     }
+
+    /// [`step`](Self::step), skipped where its result is known: `rest` is `true` once a step
+    /// without a presynaptic spike left `x` and `s` unchanged, bit for bit (in fixed point the
+    /// decays stop at a few units of the last place after a silence). Until the next spike
+    /// every step would leave them unchanged again. `rest` must start as `false` and go with
+    /// this synapse and `p` only.
+    #[inline]
+    pub fn step_unless_at_rest(&mut self, p: &SynapseParams<S>, spiked: bool, rest: &mut bool) {
+        if *rest && !spiked {
+            return;
+        }
+        let (x, s) = (self.x.to_bits_u64(), self.s.to_bits_u64());
+        self.step(p, spiked);
+        *rest = !spiked && self.x.to_bits_u64() == x && self.s.to_bits_u64() == s;
+    }
 }
 
 #[cfg(test)]
