@@ -167,12 +167,23 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
 
     /// One network step under the given drive levels (each clamped to `[0, 1]`).
     pub fn step(&mut self, drives: &[S; N], observer: &mut impl Observer<S>) {
+        let drive_currents = self.drive_currents(drives);
+        self.network_step(&drive_currents, observer);
+    }
+
+    /// The input neurons' currents from the drives, before the noise: `g_drive · drive`, the
+    /// drive clamped to `[0, 1]`.
+    fn drive_currents(&self, drives: &[S; N]) -> [S; N] {
+        drives.map(|d| self.g_drive * d.clamp_to(S::ZERO, S::ONE))
+    }
+
+    /// One network step with the input neurons' drive currents (the noise is added here).
+    fn network_step(&mut self, drive_currents: &[S; N], observer: &mut impl Observer<S>) {
         let s_in: [S; N] = core::array::from_fn(|k| self.input_syn[k].s);
         let s_wta: [S; N] = core::array::from_fn(|k| self.wta_syn[k].s);
         let p = &self.neuron;
         for (i, n) in self.input.iter_mut().enumerate() {
-            let drive = drives[i].clamp_to(S::ZERO, S::ONE);
-            let current = self.g_drive * drive + self.noise.sample(self.noise_scale);
+            let current = drive_currents[i] + self.noise.sample(self.noise_scale);
             self.input_spiked[i] = n.step(p, current);
         }
         for (j, n) in self.wta.iter_mut().enumerate() {
@@ -225,8 +236,10 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             input_spikes: [0; N],
             wta_spikes: [0; N],
         };
+        // The drives are held for the robot step, and so are their currents.
+        let drive_currents = self.drive_currents(drives);
         for _ in 0..self.steps_per_robot_step {
-            self.step(drives, observer);
+            self.network_step(&drive_currents, observer);
             for (c, &s) in out.input_spikes.iter_mut().zip(&self.input_spiked) {
                 *c = c.saturating_add(u16::from(s));
             }
