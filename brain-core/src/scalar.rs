@@ -137,10 +137,10 @@ impl<S: Scalar> Coef<S> {
         Coef(S::coef_repr(x))
     }
 
-    /// `self * x`, always inlined, for the neuron's Euler step (1,000 a robot step in the
+    /// `self * x`, always inlined, for the neuron's Euler step (up to 1,000 a robot step in the
     /// rescue brain). A `*` is a call to one shared function, which keeps the image small;
     /// inlined there, the products cost 7 % fewer instructions per robot step on a Cortex-M3
-    /// for 0.6 KiB of flash (docs/decisions/0010).
+    /// for 1 KiB of flash (docs/decisions/0010).
     #[inline(always)]
     pub fn times(self, x: S) -> S {
         x.mul_coef(self.0)
