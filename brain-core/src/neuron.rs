@@ -204,6 +204,44 @@ mod tests {
     use super::*;
     use crate::scalar::Fixed;
 
+    /// `step_unless_at_rest` against `step`, bit for bit, over held inputs (rest, a spiking
+    /// input, a sub-threshold one, rest again); returns how many steps it skipped.
+    fn skipping_matches_stepping<S: Scalar>() -> usize {
+        let p = NeuronParams::<S>::new(&NeuronConfig::CLASS_1);
+        let (mut plain, mut memo) = (Izhikevich::new(&p), Izhikevich::new(&p));
+        let mut rest = None;
+        let mut skipped = 0;
+        for (level, steps) in [
+            (0.0, 4000),
+            (40.0, 300),
+            (20.0, 400),
+            (0.0, 4000),
+            (40.0, 50),
+        ] {
+            let i = S::from_f64(level);
+            for _ in 0..steps {
+                skipped += usize::from(rest == Some(i.to_bits_u64()));
+                let a = plain.step(&p, i);
+                let b = memo.step_unless_at_rest(&p, i, &mut rest);
+                assert_eq!(a, b);
+                assert_eq!(plain.v.to_bits_u64(), memo.v.to_bits_u64());
+                assert_eq!(plain.u.to_bits_u64(), memo.u.to_bits_u64());
+            }
+        }
+        skipped
+    }
+
+    #[test]
+    fn a_neuron_at_rest_is_skipped_with_the_same_results() {
+        // Fixed point comes to rest within the long silent stretches (some 800 steps after
+        // the initial state); f64 does not, and only must give the same results.
+        let (fixed, float) = (
+            skipping_matches_stepping::<Fixed>(),
+            skipping_matches_stepping::<f64>(),
+        );
+        assert!(fixed > 1000, "skipped: fixed {fixed}, f64 {float}");
+    }
+
     #[test]
     fn rheobase_of_both_forms() {
         assert!((NeuronConfig::CLASS_1.rheobase() - 22.5625).abs() < 1e-9);

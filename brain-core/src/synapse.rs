@@ -99,6 +99,30 @@ mod tests {
         best
     }
 
+    /// `step_unless_at_rest` against `step`, bit for bit, over spikes and long silences;
+    /// returns how many steps it skipped.
+    fn skipping_matches_stepping<S: Scalar>() -> usize {
+        let p = SynapseParams::<S>::new(&SynapseConfig::default());
+        let (mut plain, mut memo) = (AlphaSynapse::<S>::default(), AlphaSynapse::<S>::default());
+        let (mut rest, mut skipped) = (false, 0);
+        for t in 0..5000 {
+            let spiked = matches!(t, 10 | 15 | 900 | 2500..=2504);
+            skipped += usize::from(rest && !spiked);
+            plain.step(&p, spiked);
+            memo.step_unless_at_rest(&p, spiked, &mut rest);
+            assert_eq!(plain.x.to_bits_u64(), memo.x.to_bits_u64(), "x at {t}");
+            assert_eq!(plain.s.to_bits_u64(), memo.s.to_bits_u64(), "s at {t}");
+        }
+        skipped
+    }
+
+    #[test]
+    fn a_synapse_at_rest_is_skipped_with_the_same_results() {
+        // In fixed point the decays stop at a few units of the last place after a silence.
+        assert!(skipping_matches_stepping::<Fixed>() > 1000);
+        skipping_matches_stepping::<f64>();
+    }
+
     #[test]
     fn single_spike_peaks_near_one_after_tau() {
         for (t, peak) in [
