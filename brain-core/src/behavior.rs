@@ -16,7 +16,7 @@
 //!   `avoid` ahead turns it towards the freer side; every drive stops `clearance` short of the
 //!   nearest echo in its direction.
 //!
-//! Priorities [R]: obstacle avoidance > escape (MB or FB) > the BSN's behavior (approach is
+//! Priorities \[R\]: obstacle avoidance > escape (MB or FB) > the BSN's behavior (approach is
 //! part of exploration).
 
 use crate::io::{MotorCommand, SONARS};

@@ -41,7 +41,7 @@ pub enum DriveSource {
     /// A constant level in [0, 1] (curiosity [R: 0.8]; the hypothetical drives of the BSN
     /// test).
     Constant(f64),
-    /// Sleep: `1 − battery`, from the virtual battery sensor [P].
+    /// Sleep: `1 − battery`, from the virtual battery sensor \[P\].
     Sleep,
 }
 

@@ -1,12 +1,12 @@
 //! Behavior Selection Network (paper Fig. 11, MODEL.md §6).
 //!
 //! Drive `i` → input neuron `i` (current `g_drive · drive_i` plus Gaussian noise, σ = 2
-//! [P]) → WTA neuron `j` through weight `W_ij` (drive `i` → behavior `j`, [R] reading of the
+//! \[P\]) → WTA neuron `j` through weight `W_ij` (drive `i` → behavior `j`, \[R\] reading of the
 //! paper's indices). WTA neurons excite themselves (`Y_jj`) and inhibit each other (`Y_kj`,
 //! WTA `k` → WTA `j`). A bias current per WTA neuron carries the behavior evaluation
 //! ([`crate::eval`], MODEL.md §7).
 //!
-//! Read-out [R]: the selected behavior is the WTA neuron with the most spikes in the last
+//! Read-out \[R\]: the selected behavior is the WTA neuron with the most spikes in the last
 //! window of `window` network steps; a tie (or a silent window) keeps the previous choice,
 //! and a challenger must beat the current winner's count by more than `switch_margin`
 //! spikes (0 in the paper's test: the plain most-spikes rule).

@@ -5,17 +5,17 @@
 //! each remembered value carries a **punishment value** PV:
 //!
 //! - a punishment while an object is the nearest one in view adds `increment` (1) to the PV of
-//!   each of its features — **once per punishment event** [R], an event being a run of
+//!   each of its features — **once per punishment event** \[R\], an event being a run of
 //!   consecutive punished robot steps;
 //! - an object in view while the robot is not punished lowers the PV of each of its features
-//!   by `decrement` (0.25) [R], not below 0 — once per value per robot step; a PV on the
-//!   plateau (above 2) is lowered by `plateau_decrement` (0.05) [R] only, so that the
+//!   by `decrement` (0.25) \[R\], not below 0 — once per value per robot step; a PV on the
+//!   plateau (above 2) is lowered by `plateau_decrement` (0.05) \[R\] only, so that the
 //!   hysteresis is the long memory the paper describes ("the robot will remember this bad
 //!   feature association for a long time, even if the learning is not reinforced"): 100
 //!   sightings instead of 20 before a dangerous feature is forgotten;
-//! - features of objects not in view keep their PV [P];
-//! - a PV that exceeds 2 is raised to 7 [P] (hysteresis: a long memory);
-//! - the robot escapes an object whose largest feature PV exceeds θ = 2 [R].
+//! - features of objects not in view keep their PV \[P\];
+//! - a PV that exceeds 2 is raised to 7 \[P\] (hysteresis: a long memory);
+//! - the robot escapes an object whose largest feature PV exceeds θ = 2 \[R\].
 //!
 //! Why per event (docs/decisions/0004): a feature shared by every object (the paper's
 //! wideness) is raised by every punishment and lowered by every safe sighting. Counting each
@@ -44,7 +44,7 @@ pub const FB_OBJECTS: usize = 8;
 /// How one feature is compared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FeatureSpec {
-    /// Two values within this distance are the same value [R].
+    /// Two values within this distance are the same value \[R\].
     pub tolerance: u16,
     /// The period of a circular feature (360 for hue), 0 for a linear one.
     pub period: u16,

@@ -6,8 +6,8 @@
 //! The same code runs on a Cortex-M coprocessor and inside the host simulator.
 //!
 //! Equations and default parameters follow `docs/MODEL.md` (section numbers are cited in each
-//! module); every parameter lives in a config struct tagged **[P]** (given by the paper) or
-//! **[R]** (reconstructed).
+//! module); every parameter lives in a config struct tagged **\[P\]** (given by the paper) or
+//! **\[R\]** (reconstructed).
 //!
 //! | module | structure |
 //! |---|---|

@@ -6,16 +6,16 @@
 //!
 //! - Fixed synapses [P: values; R: wiring]: Punishment → Escape +10, Reward → Approach +10,
 //!   Punishment → Approach −3, Reward → Escape −3, Escape ↔ Approach −3.
-//! - Plastic synapses [P]: every odor → Escape and → Approach, from 0.05, under STDP
+//! - Plastic synapses \[P\]: every odor → Escape and → Approach, from 0.05, under STDP
 //!   ([`crate::stdp`]) with the 1 % decay every 100 network steps.
-//! - Reinforcement [R]: by default potentiation of the synapses onto Escape needs the
+//! - Reinforcement \[R\]: by default potentiation of the synapses onto Escape needs the
 //!   punishment pathway active, and onto Approach the reward pathway ([`LtpGate`]), as
 //!   dopaminergic neurons gate plasticity in the fly's mushroom body; depression and the decay
 //!   are never gated. Without the gate an odor that alone drives a pre-motor neuron keeps
 //!   potentiating itself, and whichever valence an ambiguous odor met first wins for good
 //!   (docs/decisions/0003-stdp-calibration.md).
 //!
-//! [`MushroomBody::robot_step`] runs one robot step (100 network steps, [P]) with the sensor
+//! [`MushroomBody::robot_step`] runs one robot step (100 network steps, \[P\]) with the sensor
 //! levels held, and reads out the pre-motor spike counts: the larger count, if it reaches
 //! `min_spikes`, proposes escape or approach; a tie proposes nothing.
 

@@ -1,6 +1,6 @@
 //! The paper's visual objects (Fig. 6): T shapes in blue and green, upright and inverted.
 //!
-//! The paper gives their kinds, not their measures [R]: each T is 500 mm wide and 600 mm high,
+//! The paper gives their kinds, not their measures \[R\]: each T is 500 mm wide and 600 mm high,
 //! made of two 150 mm bars (area 1425 cm²). Both stand vertical (orientation 90°); an upright
 //! T carries its bar on top, so its centre of gravity is high (383 mm), an inverted T low
 //! (218 mm). Hue: blue 240°, green 120°. These are the defaults the presets and the simulator's

@@ -1,7 +1,7 @@
 //! Protocerebral bridge: object detection and distance estimation (MODEL.md §9).
 //!
 //! Of the camera's detections, those closer than the visual range are *detected*; an object in
-//! front (|bearing| < 90° [R]) is attractive, one behind is repulsive [P]. The bridge reports
+//! front (|bearing| < 90° \[R\]) is attractive, one behind is repulsive \[P\]. The bridge reports
 //! the nearest detected object and, separately, the nearest attractive one.
 
 use crate::io::{Detection, SensorFrame};

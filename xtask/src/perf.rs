@@ -47,7 +47,7 @@ const FIELDS: [(&str, &str); 10] = [
 struct Measured {
     name: &'static str,
     machine: QemuMachine,
-    /// Per robot step, the instructions of each row of [`rows`].
+    /// Per robot step, the instructions of each row of `row_names`.
     steps: Vec<[f64; ROWS]>,
     /// Instructions per SysTick tick from the firmware's calibration loop.
     per_tick_measured: f64,
