@@ -89,7 +89,7 @@ fn usage() -> &'static str {
     "usage: cargo xtask <command>\n\
      \n\
      commands:\n  \
-       test       formatting, clippy, all tests (debug and release), Cortex-M builds, firmware under QEMU,\n             its size and instruction budgets, 20 s of fuzzing\n  \
+       test       formatting, clippy, docs, all tests (debug and release), Cortex-M builds, firmware under\n             QEMU, its size and instruction budgets, 20 s of fuzzing\n  \
        firmware   build the firmware and run episodes on it under QEMU (lm3s6965evb, netduinoplus2)\n  \
        size       firmware flash, static RAM and stack high-water mark against the budgets\n  \
        perf       instructions per robot step on the firmware under QEMU: fixed, f64, f32; M4 fixed\n  \
@@ -227,6 +227,12 @@ fn test() -> Result<(), String> {
                 "-D",
                 "warnings",
             ]),
+        )?;
+        run(
+            "cargo doc (warnings are errors)",
+            cargo()
+                .args(["doc", "--workspace", "--no-deps"])
+                .env("RUSTDOCFLAGS", "-D warnings"),
         )?;
         // The firmware image first: the integration tests run it under QEMU.
         firmware_checks()?;
