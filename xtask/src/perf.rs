@@ -18,7 +18,7 @@ use brain_core::{Fixed, Scalar};
 use host_sim::link::QemuMachine;
 use host_sim::scenario::Scenario;
 
-use crate::size::{Episode, Qemu, bytes, episode, static_size};
+use crate::size::{Episode, Qemu, bytes, episode, rescue_scenario, static_size};
 
 /// QEMU's instruction counting: 2^0 ns of virtual time per instruction, no pacing to the
 /// host's clock, no sleeping when idle.
@@ -319,19 +319,6 @@ fn machine() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// The rescue scenario, refused if its `[brain]` overrides change the rescue preset (the
-/// firmware's brain).
-fn rescue_scenario(scenario: &Path) -> Result<Scenario, String> {
-    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
-    if host_sim::sim::brain_config_2(&s) != brain_core::BrainConfig::rescue() {
-        return Err(format!(
-            "{}: its [brain] overrides change the rescue preset",
-            scenario.display()
-        ));
-    }
-    Ok(s)
-}
-
 /// The budget of `cargo xtask test`: mean instructions per robot step of the fixed-point
 /// rescue brain on the Cortex-M3, 5 % above what it measures now (342,733), so a change that
 /// makes the step slower fails CI as one that makes the image larger does
@@ -344,11 +331,7 @@ pub const STEP_BUDGET: f64 = 360_000.0;
 pub fn report_fixed(image: &Path, scenario: &Path, budget: bool) -> Result<(), String> {
     let s = rescue_scenario(scenario)?;
     let m = measure::<Fixed>("fixed", QemuMachine::Lm3s6965evb, image, &s)?;
-    if let Some(step) = m.run.first_mismatch {
-        return Err(format!(
-            "robot step {step}: the firmware's state differs from the in-process brain's"
-        ));
-    }
+    m.run.agrees()?;
     let mut t = String::from("| part | fixed mean | fixed max |\n|---|---:|---:|\n");
     for (row, name) in row_names().iter().enumerate() {
         let _ = writeln!(t, "| {name} | {} | {} |", n(mean(&m, row)), n(max(&m, row)));
@@ -392,24 +375,23 @@ pub fn report(
     let fixed = measure::<Fixed>(images[0].0, m3, images[0].1, &s)?;
     let m4 = measure::<Fixed>(m4.0, QemuMachine::Netduinoplus2, m4.1, &s)?;
     for m in [&fixed, &m4] {
-        if let Some(step) = m.run.first_mismatch {
-            return Err(format!(
-                "{}: robot step {step}: the firmware's state differs from the in-process brain's",
-                m.name
-            ));
-        }
+        m.run.agrees().map_err(|e| format!("{}: {e}", m.name))?;
     }
     let all = [
         fixed,
         measure::<f64>(images[1].0, m3, images[1].1, &s)?,
         measure::<f32>(images[2].0, m3, images[2].1, &s)?,
     ];
-    let t = table(&all, &m4, &machine());
+    write_table(&table(&all, &m4, &machine()), out)
+}
+
+/// Prints a table and writes it to `out` (its directory created if need be).
+pub(crate) fn write_table(t: &str, out: &Path) -> Result<(), String> {
     println!("\n{t}");
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
-    std::fs::write(out, &t).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::write(out, t).map_err(|e| format!("{}: {e}", out.display()))?;
     println!("xtask: written to {}", out.display());
     Ok(())
 }

@@ -21,7 +21,7 @@ use host_sim::link::QemuMachine;
 use host_sim::scenario::Scenario;
 
 use crate::elf::Elf;
-use crate::size::{Qemu, bytes, episode};
+use crate::size::{Qemu, bytes, episode, rescue_scenario};
 
 /// Executed instructions per guest address, from one QEMU `-d exec,nochain,in_asm` log.
 fn executed(log: &Path) -> Result<HashMap<u32, u64>, String> {
@@ -124,11 +124,7 @@ fn run(image: &Path, scenario: &Scenario, steps: u32) -> Result<HashMap<u32, u64
     let ep = episode::<Fixed>(&mut q, &s)?;
     q.quit()?;
     drop(q);
-    if let Some(step) = ep.first_mismatch {
-        return Err(format!(
-            "robot step {step}: the firmware's state differs from the in-process brain's"
-        ));
-    }
+    ep.agrees()?;
     if ep.robot_steps != steps {
         return Err(format!(
             "the episode ended after {} robot steps, not {steps}",
@@ -142,7 +138,7 @@ fn run(image: &Path, scenario: &Scenario, steps: u32) -> Result<HashMap<u32, u64
 
 /// Profiles `image` on the rescue scenario and writes the table to `out`.
 pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
-    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    let s = rescue_scenario(scenario)?;
     let (short, long) = (4u32, 14u32);
     let funcs = functions(image)?;
     let a = per_function(&run(image, &s, short)?, &funcs);
@@ -199,13 +195,7 @@ pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
         "| **{}** | 100 % | **total** |",
         bytes(total.round() as u32)
     );
-    println!("\n{t}");
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    }
-    std::fs::write(out, &t).map_err(|e| format!("{}: {e}", out.display()))?;
-    println!("xtask: written to {}", out.display());
-    Ok(())
+    crate::perf::write_table(&t, out)
 }
 
 #[cfg(test)]

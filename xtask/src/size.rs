@@ -339,22 +339,11 @@ pub fn stack_high_water(
     scenario: &Path,
     region: (u32, u32),
 ) -> Result<StackUse, String> {
-    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
-    let cfg = BrainConfig::rescue();
-    if host_sim::sim::brain_config_2(&s) != cfg {
-        return Err(format!(
-            "{}: its [brain] overrides change the rescue preset",
-            scenario.display()
-        ));
-    }
+    let s = rescue_scenario(scenario)?;
     let seed = s.seed;
     let mut q = Qemu::start(image)?;
     let run = episode::<Fixed>(&mut q, &s)?;
-    if let Some(step) = run.first_mismatch {
-        return Err(format!(
-            "robot step {step}: the firmware's state differs from the in-process brain's"
-        ));
-    }
+    run.agrees()?;
     let steps = run.robot_steps;
 
     // Stop the guest, save the stack region, count the untouched paint from the bottom.
@@ -396,6 +385,19 @@ pub fn stack_high_water(
     })
 }
 
+/// The rescue scenario, refused if its `[brain]` overrides change the rescue preset (the
+/// firmware's brain).
+pub(crate) fn rescue_scenario(scenario: &Path) -> Result<Scenario, String> {
+    let s = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    if host_sim::sim::brain_config_2(&s) != BrainConfig::rescue() {
+        return Err(format!(
+            "{}: its [brain] overrides change the rescue preset",
+            scenario.display()
+        ));
+    }
+    Ok(s)
+}
+
 /// The outcome of [`episode`].
 pub(crate) struct Episode {
     /// Robot steps run.
@@ -405,6 +407,18 @@ pub(crate) struct Episode {
     pub mismatches: u32,
     /// The first robot step that differed.
     pub first_mismatch: Option<u32>,
+}
+
+impl Episode {
+    /// An error naming the first robot step where the firmware and its twin differed.
+    pub(crate) fn agrees(&self) -> Result<(), String> {
+        match self.first_mismatch {
+            Some(step) => Err(format!(
+                "robot step {step}: the firmware's state differs from the in-process brain's"
+            )),
+            None => Ok(()),
+        }
+    }
 }
 
 /// The rescue scenario's episode (its default seed) on the firmware behind `q`, as host-sim
