@@ -195,12 +195,8 @@ pub fn run_on_link_logged(
     run_linked(s, seed, link.as_mut())
 }
 
-/// Runs one episode on the firmware image under QEMU (see [`run_on_link`]).
-pub fn run_on_firmware(s: &Scenario, seed: u64, image: &Path) -> Result<Episode, LinkError> {
-    run_on_firmware_logged(s, seed, image, None)
-}
-
-/// [`run_on_firmware`], with the firmware's raw defmt log written to `firmware_log`.
+/// Runs one episode on the firmware image under QEMU (see [`run_on_link`]), with the
+/// firmware's raw defmt log written to `firmware_log`.
 pub fn run_on_firmware_logged(
     s: &Scenario,
     seed: u64,

@@ -59,6 +59,21 @@ pub fn without_link_entries(s: &host_sim::sim::Summary) -> host_sim::sim::Summar
     s
 }
 
+/// Runs scenario `name` with the brain behind `link` (`what` names it in a failure) and asserts
+/// that the firmware never had to stop on its fail-safe and that the episode is the in-process
+/// one ([`assert_same_as_in_process`]).
+pub fn assert_firmware_episode(name: &str, seed: u64, link: &host_sim::link::LinkSpec, what: &str) {
+    let s = scenario(name);
+    let ep = host_sim::sim::run_on_link(&s, seed, link)
+        .unwrap_or_else(|e| panic!("{name} on {what}: {e}"));
+    assert_eq!(
+        ep.summary.metrics.get("firmware_stops"),
+        Some(&0.0),
+        "{name}: no fail-safe stop while the host keeps pace"
+    );
+    assert_same_as_in_process(&s, seed, &ep);
+}
+
 /// Asserts that `ep`, an episode run behind a link, is the in-process episode: bit-identical
 /// state digests at every robot step (`firmware_bit_identical`), the same recorded steps and
 /// the same summary, less the link's own entries.

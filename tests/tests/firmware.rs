@@ -10,23 +10,17 @@ use std::time::{Duration, Instant};
 
 use brain_core::io::SONARS;
 use brain_core::{Brain, BrainConfig, Fixed, Level, SensorFrame};
-use flybrain_tests::{assert_same_as_in_process, firmware_prerequisites, scenario};
+use flybrain_tests::{assert_firmware_episode, firmware_prerequisites, scenario};
 use hil_protocol::{
     CoreMsg, FAILSAFE_TIMEOUT_MS, MAX_FRAME, Preset, StopReason, encode, stop_frame,
 };
 use host_sim::firmware_log::{FirmwareLog, decode_files};
-use host_sim::link::{Link, QemuLink, bsn_image, default_image};
-use host_sim::sim::{run_on_firmware, run_on_firmware_logged};
+use host_sim::link::{Link, LinkSpec, QemuLink, bsn_image, default_image};
+use host_sim::sim::run_on_firmware_logged;
 
 fn check(name: &str, seed: u64, image: &Path) {
-    let s = scenario(name);
-    let ep = run_on_firmware(&s, seed, image).unwrap_or_else(|e| panic!("{name}: {e}"));
-    assert_eq!(
-        ep.summary.metrics.get("firmware_stops"),
-        Some(&0.0),
-        "{name}: no fail-safe stop while the host keeps pace"
-    );
-    assert_same_as_in_process(&s, seed, &ep);
+    let link = LinkSpec::Qemu(image.to_path_buf());
+    assert_firmware_episode(name, seed, &link, "the LM3S6965 image");
 }
 
 #[test]

@@ -6,21 +6,13 @@
 //! Needs `qemu-system-arm` and the images (`cargo xtask firmware`); `cargo xtask test` sets
 //! `FLYBRAIN_REQUIRE_QEMU=1`, which turns a missing prerequisite into a failure.
 
-use flybrain_tests::{assert_same_as_in_process, firmware_prerequisites, scenario};
+use flybrain_tests::{assert_firmware_episode, firmware_prerequisites};
 use hil_protocol::{CoreMsg, Preset};
 use host_sim::link::{LinkSpec, QemuLink, QemuMachine, stm32f405_image};
-use host_sim::sim::run_on_link;
 
 fn check(name: &str, seed: u64) {
-    let s = scenario(name);
-    let ep = run_on_link(&s, seed, &LinkSpec::QemuStm32f405(stm32f405_image()))
-        .unwrap_or_else(|e| panic!("{name} on the STM32F405 image: {e}"));
-    assert_eq!(
-        ep.summary.metrics.get("firmware_stops"),
-        Some(&0.0),
-        "{name}: no fail-safe stop while the host keeps pace"
-    );
-    assert_same_as_in_process(&s, seed, &ep);
+    let link = LinkSpec::QemuStm32f405(stm32f405_image());
+    assert_firmware_episode(name, seed, &link, "the STM32F405 image");
 }
 
 #[test]
