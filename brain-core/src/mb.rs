@@ -194,6 +194,19 @@ pub enum MbNeuron {
     Approach,
 }
 
+impl MbNeuron {
+    /// Every neuron of the paper's network (two odor channels), in the order of its figures
+    /// and of the recordings: Odor1, Odor2, punishment, reward, Escape, Approach.
+    pub const PAPER: [MbNeuron; 6] = [
+        MbNeuron::Odor(0),
+        MbNeuron::Odor(1),
+        MbNeuron::Punishment,
+        MbNeuron::Reward,
+        MbNeuron::Escape,
+        MbNeuron::Approach,
+    ];
+}
+
 /// The mushroom-body network with `O` odor channels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MushroomBody<S: Scalar, const O: usize = PAPER_ODORS> {

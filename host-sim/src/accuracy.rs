@@ -37,20 +37,11 @@ struct SpikeLog {
     bsn: Vec<Vec<u32>>,
 }
 
-const MB_NEURONS: [MbNeuron; 6] = [
-    MbNeuron::Odor(0),
-    MbNeuron::Odor(1),
-    MbNeuron::Punishment,
-    MbNeuron::Reward,
-    MbNeuron::Escape,
-    MbNeuron::Approach,
-];
-
 impl<S: Scalar> Observer<S> for SpikeLog {
     fn mb_step<const O: usize>(&mut self, mb: &MushroomBody<S, O>) {
         self.mb_step += 1;
-        self.mb.resize(MB_NEURONS.len(), Vec::new());
-        for (k, &n) in MB_NEURONS.iter().enumerate() {
+        self.mb.resize(MbNeuron::PAPER.len(), Vec::new());
+        for (k, &n) in MbNeuron::PAPER.iter().enumerate() {
             if mb.spiked(n) {
                 self.mb[k].push(self.mb_step);
             }

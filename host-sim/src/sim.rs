@@ -301,14 +301,7 @@ impl<S: Scalar> Observer<S> for NeuronRecorder {
         if !self.on {
             return;
         }
-        let neurons = [
-            MbNeuron::Odor(0),
-            MbNeuron::Odor(1),
-            MbNeuron::Punishment,
-            MbNeuron::Reward,
-            MbNeuron::Escape,
-            MbNeuron::Approach,
-        ];
+        let neurons = MbNeuron::PAPER;
         self.samples.push(NeuronSample {
             robot_step: self.robot_step,
             network_step: self.samples.len() as u32 + 1,
