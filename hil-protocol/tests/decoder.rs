@@ -323,7 +323,7 @@ proptest! {
             frame[i.index(body)] ^= x;
         }
         let mut dec = FrameDecoder::new();
-        for r in push_all::<CoreMsg>(&mut dec, &frame).into_iter().flatten() {
+        for r in push_all::<CoreMsg, _>(&mut dec, &frame).into_iter().flatten() {
             prop_assert_eq!(r, msg.clone());
         }
     }

@@ -124,10 +124,7 @@ fn the_core_side_decoder_takes_every_host_message_and_no_longer_frame() {
     largest.extend(host_samples());
     for (name, msg) in largest {
         let mut d = HostMsgDecoder::new();
-        let got: Vec<Result<HostMsg, FrameError>> = frame_of(&msg)
-            .into_iter()
-            .filter_map(|b| d.push::<HostMsg>(b))
-            .collect();
+        let got: Vec<Result<HostMsg, FrameError>> = push_all(&mut d, &frame_of(&msg));
         assert_eq!(got, vec![Ok(msg)], "{name}");
     }
     // A frame one decoded byte longer than any host message: oversize, and the decoder
@@ -137,15 +134,9 @@ fn the_core_side_decoder_takes_every_host_message_and_no_longer_frame() {
     let bytes: heapless::Vec<u8, 512> =
         core::iter::repeat_n(7u8, MAX_HOST_DECODED + 1 - CRC_LEN - 2).collect();
     assert_eq!(payload_len(&bytes) + CRC_LEN, MAX_HOST_DECODED + 1);
-    let errors: Vec<_> = frame_of(&bytes)
-        .into_iter()
-        .filter_map(|b| d.push::<HostMsg>(b))
-        .collect();
+    let errors: Vec<Result<HostMsg, _>> = push_all(&mut d, &frame_of(&bytes));
     assert_eq!(errors, vec![Err(FrameError::Oversize)]);
     let next = HostMsg::Sensors(largest_sensor_frame());
-    let got: Vec<_> = frame_of(&next)
-        .into_iter()
-        .filter_map(|b| d.push::<HostMsg>(b))
-        .collect();
+    let got: Vec<Result<HostMsg, _>> = push_all(&mut d, &frame_of(&next));
     assert_eq!(got, vec![Ok(next)]);
 }

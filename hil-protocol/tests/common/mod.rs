@@ -10,8 +10,8 @@ use brain_core::{
     TargetReport, Telemetry, VisualFeatures,
 };
 use hil_protocol::{
-    CoreMsg, ErrorCode, FrameDecoder, HostMsg, MAX_FRAME, MAX_REPORT, Preset, QueryKind,
-    StopReason, encode,
+    CoreMsg, Decoder, ErrorCode, HostMsg, MAX_FRAME, MAX_REPORT, Preset, QueryKind, StopReason,
+    encode,
 };
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -261,8 +261,8 @@ pub fn frame_of<M: Serialize>(msg: &M) -> Vec<u8> {
 }
 
 /// Feeds `bytes` to `dec`, collecting every outcome.
-pub fn push_all<M: DeserializeOwned>(
-    dec: &mut FrameDecoder,
+pub fn push_all<M: DeserializeOwned, const N: usize>(
+    dec: &mut Decoder<N>,
     bytes: &[u8],
 ) -> Vec<Result<M, hil_protocol::FrameError>> {
     bytes.iter().filter_map(|&b| dec.push::<M>(b)).collect()
