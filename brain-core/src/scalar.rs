@@ -178,7 +178,9 @@ pub struct FixedCoef {
 /// 32-bit core.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Kind {
-    /// `shift ≥ 32` (every parameter below 0.25 in magnitude): the product's high word.
+    /// `shift ≥ 33` (every parameter below 0.25 in magnitude; a reduced shift of 32 is
+    /// kept as twice the mantissa at 33): the product's high word, a rounding add and a
+    /// shift.
     High,
     /// `shift = 0` (an integer parameter): the saturated product.
     Integer,
@@ -230,11 +232,18 @@ impl FixedCoef {
         FixedCoef::from_parts(signed_saturated(d.negative, magnitude), shift)
     }
 
-    /// The parameter `mantissa · 2^−shift` (`shift ≤ 62`), reduced, with its [`Kind`].
+    /// The parameter `mantissa · 2^−shift` (`shift ≤ 62`; `|mantissa| < 2³⁰` where the
+    /// reduced shift is 32 or more), reduced, with its [`Kind`].
     const fn from_parts(mut mantissa: i32, mut shift: u32) -> Self {
         while mantissa != 0 && mantissa & 1 == 0 && shift > 0 {
             mantissa >>= 1;
             shift -= 1;
+        }
+        if shift == 32 {
+            // Odd and below 2³⁰ in magnitude (`new` keeps |x| · 2^shift ≤ 2³⁰), so twice the
+            // mantissa fits, with the same value: `Kind::High` then has one formula.
+            mantissa *= 2;
+            shift = 33;
         }
         let kind = if shift >= 32 {
             Kind::High
@@ -287,16 +296,12 @@ impl FixedCoef {
         let s = self.shift as u32;
         match self.kind {
             Kind::High => {
-                // |wide| < 2³¹ · 2³⁰ = 2⁶¹, so the rounded quotient is below 2²⁹ in magnitude
+                // |wide| < 2³¹ · 2³¹ = 2⁶², so the rounded quotient is below 2²⁹ in magnitude
                 // and never saturates, and (wide + 2^(s−1)) >> s = ((wide + 2^(s−1)) >> 32)
-                // >> (s − 32) (floor division composes). For s ≥ 33 the rounding term is a
+                // >> (s − 32) (floor division composes). With s ≥ 33 the rounding term is a
                 // multiple of 2³², so it is added to the high word alone.
                 let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-                let hi = if s == 32 {
-                    ((wide + (1i64 << 31)) >> 32) as i32
-                } else {
-                    ((wide >> 32) as i32) + (1i32 << (s - 33))
-                };
+                let hi = ((wide >> 32) as i32) + (1i32 << (s - 33));
                 Fixed::from_bits(hi >> (s - 32))
             }
             Kind::PowerOfTwo => {
@@ -767,6 +772,11 @@ mod tests {
         assert_eq!(kind(0.02), Kind::High);
         assert_eq!(kind(0.975), Kind::Split);
         assert_eq!(kind(-0.5), Kind::Split);
+        // A reduced shift of 32 is kept as twice the mantissa at 33, for one High formula.
+        let c = FixedCoef::new(0.075);
+        assert!(c.kind == Kind::High && c.shift >= 33, "{c:?}");
+        assert_eq!(FixedCoef::from_parts(3, 32), FixedCoef::from_parts(6, 33));
+        assert_eq!(FixedCoef::from_parts(3, 32).shift, 33);
         // The reduced form has the value of the 30-bit one.
         assert_eq!(FixedCoef::new(0.5), FixedCoef::from_parts(1 << 29, 30));
         assert_eq!(
