@@ -94,7 +94,7 @@ fn usage() -> &'static str {
        size       firmware flash, static RAM and stack high-water mark against the budgets\n  \
        perf       instructions per robot step on the firmware under QEMU: fixed, f64, f32; M4 fixed\n  \
        perf fixed the Cortex-M3 fixed-point image alone, by part (quick: a change's cost)\n  \
-       perf profile  instructions per robot step of the default image, by function\n  \
+       perf profile  instructions per robot step of the default image, by function and line\n  \
        fuzz [S]   fuzz the hil-protocol frame decoder for S seconds (default 30)"
 }
 
@@ -382,7 +382,7 @@ fn perf_fixed_with(budget: bool) -> Result<(), String> {
 }
 
 /// `cargo xtask perf profile`: the default image's instructions per robot step, by function
-/// (`profile.rs`), written to runs/perf/profile.md.
+/// and by source line (`profile.rs`), written to runs/perf/profile.md.
 fn perf_profile() -> Result<(), String> {
     ensure_targets(&[FIRMWARE_TARGET])?;
     qemu_available()?;

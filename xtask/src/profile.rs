@@ -1,10 +1,13 @@
-//! `cargo xtask perf profile`: where the firmware's instructions go, per function.
+//! `cargo xtask perf profile`: where the firmware's instructions go, per function and per
+//! source line.
 //!
 //! QEMU logs every translation block it translates (`-d in_asm`: the guest address of each of
 //! its instructions) and every block it executes (`-d exec,nochain`: block chaining off, so
 //! each execution is logged). Executions times instructions per block is the count of every
 //! executed instruction address; each address belongs to the function symbol below it in the
-//! image (code folded by the linker under several names is shown under all of them).
+//! image (code folded by the linker under several names is shown under all of them), and to
+//! the source line that the image's DWARF inlining records give it (`addr2line`; see
+//! [`attributed_line`] for which of its inlined frames).
 //!
 //! The rescue episode runs twice on the same image, for `short` and `long` robot steps, and
 //! the table is the difference divided by `long - short`: the instructions of one robot step,
@@ -110,6 +113,60 @@ fn per_function(per_addr: &HashMap<u32, u64>, funcs: &[(u32, String)]) -> HashMa
     out
 }
 
+/// Where an instruction counts in the table by source line: among its inlined frames
+/// (innermost first, as `(file, line)`), the innermost one in the project's own sources
+/// (under `root`) that is not in the arithmetic (`brain-core/src/scalar.rs`), so that
+/// `Coef * S` inlined into a model equation counts on the equation's line; failing that,
+/// the innermost frame in the project; failing that, the innermost frame.
+fn attributed_line(frames: &[(String, u32)], root: &str) -> Option<(String, u32)> {
+    let own = |(f, _): &&(String, u32)| f.starts_with(root);
+    frames
+        .iter()
+        .filter(own)
+        .find(|(f, _)| !f.ends_with("brain-core/src/scalar.rs"))
+        .or_else(|| frames.iter().find(own))
+        .or_else(|| frames.first())
+        .map(|(f, l)| (f.strip_prefix(root).unwrap_or(f).to_string(), *l))
+}
+
+/// Instructions per source line (see [`attributed_line`]), from the image's DWARF line
+/// tables and inlining records.
+fn per_line(
+    per_addr: &HashMap<u32, i64>,
+    image: &Path,
+    root: &str,
+) -> Result<HashMap<(String, u32), i64>, String> {
+    let loader = addr2line::Loader::new(image).map_err(|e| format!("{}: {e}", image.display()))?;
+    let mut out: HashMap<(String, u32), i64> = HashMap::new();
+    for (&a, &n) in per_addr {
+        let mut frames = Vec::new();
+        let mut iter = loader
+            .find_frames(u64::from(a))
+            .map_err(|e| format!("{}: address {a:#x}: {e}", image.display()))?;
+        while let Some(frame) = iter
+            .next()
+            .map_err(|e| format!("{}: address {a:#x}: {e}", image.display()))?
+        {
+            if let Some(loc) = frame.location
+                && let (Some(file), Some(line)) = (loc.file, loc.line)
+                && line > 0
+            {
+                frames.push((file.to_string(), line));
+            }
+        }
+        let key = attributed_line(&frames, root).unwrap_or_else(|| ("(no line)".into(), 0));
+        *out.entry(key).or_default() += n;
+    }
+    Ok(out)
+}
+
+/// Line `line` (from 1) of `root`/`file`, trimmed, if it can be read.
+fn source_text(root: &str, file: &str, line: u32) -> Option<String> {
+    let text = std::fs::read_to_string(Path::new(root).join(file)).ok()?;
+    let l = text.lines().nth(line.checked_sub(1)? as usize)?;
+    Some(l.trim().to_string())
+}
+
 /// Runs the rescue episode for `steps` robot steps with QEMU's execution log, and counts.
 fn run(image: &Path, scenario: &Scenario, steps: u32) -> Result<HashMap<u32, u64>, String> {
     let dir = std::env::temp_dir().join(format!("flybrain-profile-{}", std::process::id()));
@@ -141,8 +198,9 @@ pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
     let s = rescue_scenario(scenario)?;
     let (short, long) = (4u32, 14u32);
     let funcs = functions(image)?;
-    let a = per_function(&run(image, &s, short)?, &funcs);
-    let b = per_function(&run(image, &s, long)?, &funcs);
+    let (addr_a, addr_b) = (run(image, &s, short)?, run(image, &s, long)?);
+    let a = per_function(&addr_a, &funcs);
+    let b = per_function(&addr_b, &funcs);
     let span = (long - short) as f64;
     let mut rows: Vec<(String, f64)> = b
         .iter()
@@ -195,7 +253,66 @@ pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
         "| **{}** | 100 % | **total** |",
         bytes(total.round() as u32)
     );
+    lines_table(&mut t, image, &addr_a, &addr_b, span, total)?;
     crate::perf::write_table(&t, out)
+}
+
+/// Lines that take at least this share of the robot step get a row of their own.
+const LINE_SHARE_SHOWN: f64 = 0.005;
+
+/// Appends the table by source line to `t`: the difference of the two runs per address,
+/// attributed to lines as [`attributed_line`] says.
+fn lines_table(
+    t: &mut String,
+    image: &Path,
+    addr_a: &HashMap<u32, u64>,
+    addr_b: &HashMap<u32, u64>,
+    span: f64,
+    total: f64,
+) -> Result<(), String> {
+    let diff: HashMap<u32, i64> = addr_b
+        .iter()
+        .map(|(&a, &n)| (a, n as i64 - addr_a.get(&a).copied().unwrap_or(0) as i64))
+        .filter(|&(_, d)| d != 0)
+        .collect();
+    let root = format!("{}/", crate::root().display());
+    let mut rows: Vec<((String, u32), f64)> = per_line(&diff, image, &root)?
+        .into_iter()
+        .map(|(k, n)| (k, n as f64 / span))
+        .collect();
+    rows.sort_by(|x, y| y.1.total_cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
+    let _ = writeln!(
+        t,
+        "\nBy source line: each instruction counts on the innermost inlined frame in the \
+         project's sources outside the arithmetic (`brain-core/src/scalar.rs`), so a \
+         parameter product inlined into an equation counts on the equation's line. Lines \
+         with at least {:.1} % of the step:\n",
+        100.0 * LINE_SHARE_SHOWN
+    );
+    let _ = writeln!(t, "| instructions per robot step | share | line | source |");
+    let _ = writeln!(t, "|---:|---:|---|---|");
+    let mut shown = 0.0;
+    for ((file, line), n) in &rows {
+        if *n / total < LINE_SHARE_SHOWN {
+            break;
+        }
+        shown += n;
+        let text = source_text(&root, file, *line).unwrap_or_default();
+        let _ = writeln!(
+            t,
+            "| {} | {:.1} % | `{file}:{line}` | `{}` |",
+            bytes(n.round() as u32),
+            100.0 * n / total,
+            text.replace('|', "\\|").replace('`', "'")
+        );
+    }
+    let _ = writeln!(
+        t,
+        "| {} | {:.1} % | the rest | |",
+        bytes((total - shown).max(0.0).round() as u32),
+        100.0 * (total - shown) / total
+    );
+    Ok(())
 }
 
 #[cfg(test)]
@@ -233,5 +350,44 @@ Trace 0: 0x7f0000000100 [00800400/00000100/00000110/ff020200] f
         let by_fn = per_function(&per_addr, &funcs);
         assert_eq!(by_fn.get("f"), Some(&6));
         assert_eq!(by_fn.get("g"), Some(&1));
+    }
+
+    #[test]
+    fn an_inlined_product_counts_on_the_equation_that_uses_it() {
+        let root = "/src/flybrain/";
+        let frame = |f: &str, l| (f.to_string(), l);
+        // Innermost first: the product's arithmetic, inlined into the Euler step, inlined
+        // into the server.
+        let frames = [
+            frame("/src/flybrain/brain-core/src/scalar.rs", 330),
+            frame("/src/flybrain/brain-core/src/neuron.rs", 189),
+            frame("/src/flybrain/firmware/src/server.rs", 40),
+        ];
+        assert_eq!(
+            attributed_line(&frames, root),
+            Some(("brain-core/src/neuron.rs".into(), 189))
+        );
+        // An out-of-line product: its own line.
+        let alone = [frame("/src/flybrain/brain-core/src/scalar.rs", 161)];
+        assert_eq!(
+            attributed_line(&alone, root),
+            Some(("brain-core/src/scalar.rs".into(), 161))
+        );
+        // A library inlined into project code counts on the project's line.
+        let lib = [
+            frame("/cargo/registry/src/postcard-1.1.3/src/de/mod.rs", 12),
+            frame("/src/flybrain/firmware/src/server.rs", 77),
+        ];
+        assert_eq!(
+            attributed_line(&lib, root),
+            Some(("firmware/src/server.rs".into(), 77))
+        );
+        // Nothing of the project: the innermost frame, as it is.
+        let foreign = [frame("/rustc/library/core/src/num/mod.rs", 3)];
+        assert_eq!(
+            attributed_line(&foreign, root),
+            Some(("/rustc/library/core/src/num/mod.rs".into(), 3))
+        );
+        assert_eq!(attributed_line(&[], root), None);
     }
 }
