@@ -54,14 +54,19 @@ pub struct ExploreConfig {
     pub turn_max: u16,
 }
 
+impl ExploreConfig {
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: ExploreConfig = ExploreConfig {
+        first_run_mm: 1000,
+        run_increment_mm: 500,
+        run_max_mm: 6000,
+        turn_max: (120 * DEGREE) as u16,
+    };
+}
+
 impl Default for ExploreConfig {
     fn default() -> Self {
-        ExploreConfig {
-            first_run_mm: 1000,
-            run_increment_mm: 500,
-            run_max_mm: 6000,
-            turn_max: (120 * DEGREE) as u16,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -103,26 +108,31 @@ pub struct MotionConfig {
     pub back_off_mm: u16,
 }
 
+impl MotionConfig {
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: MotionConfig = MotionConfig {
+        step_max_mm: 1000,
+        speed_mm_s: 400,
+        escape_speed_mm_s: 600,
+        initial_escape_steps: 3,
+        explore: ExploreConfig::DEFAULT,
+        escape_steps: 2,
+        approach_stop_mm: 1200,
+        revisit_after: 40,
+        home_radius_mm: 500,
+        detour_steps: 4,
+        detour_angle: (70 * DEGREE) as u16,
+        avoid_mm: 600,
+        clearance_mm: 400,
+        avoid_turn: (60 * DEGREE) as u16,
+        corridor_half_width_mm: 320,
+        back_off_mm: 300,
+    };
+}
+
 impl Default for MotionConfig {
     fn default() -> Self {
-        MotionConfig {
-            step_max_mm: 1000,
-            speed_mm_s: 400,
-            escape_speed_mm_s: 600,
-            initial_escape_steps: 3,
-            explore: ExploreConfig::default(),
-            escape_steps: 2,
-            approach_stop_mm: 1200,
-            revisit_after: 40,
-            home_radius_mm: 500,
-            detour_steps: 4,
-            detour_angle: (70 * DEGREE) as u16,
-            avoid_mm: 600,
-            clearance_mm: 400,
-            avoid_turn: (60 * DEGREE) as u16,
-            corridor_half_width_mm: 320,
-            back_off_mm: 300,
-        }
+        Self::DEFAULT
     }
 }
 

@@ -16,16 +16,16 @@
 use heapless::Vec;
 
 use crate::behavior::{BehaviorKind, MotionConfig, SonarView, clip_to_clearance, drive_direction};
-use crate::bsn::{Bsn, BsnConfig};
+use crate::bsn::{Bsn, BsnConfig, BsnDerived};
 use crate::digest::Digest;
 use crate::eb::{EB_TARGETS, EllipsoidBody, TargetReport, widen};
 use crate::eval::{BehaviorEvaluation, EvalConfig, Verdict};
-use crate::fb::{FB_OBJECTS, FB_VALUES, FanShapedBody, FbConfig};
+use crate::fb::{FB_OBJECTS, FB_VALUES, FanShapedBody, FbConfig, FbDerived};
 use crate::io::{
     Behavior, FEATURES, MAX_DETECTIONS, MotorCommand, ODORS, Reason, SensorFrame, VisualFeatures,
     contact,
 };
-use crate::mb::{APPROACH, ESCAPE, MbConfig, MbInput, MbOutput, MushroomBody, Reaction};
+use crate::mb::{APPROACH, ESCAPE, MbConfig, MbDerived, MbInput, MbOutput, MushroomBody, Reaction};
 use crate::noise::NoiseSource;
 use crate::objects;
 use crate::observer::{Observer, Phase};
@@ -78,55 +78,65 @@ pub struct BrainConfig<const N: usize> {
 impl BrainConfig<2> {
     /// The rescue robot of §V: two drives (curiosity, sleep) for two behaviors (exploration,
     /// homing), visual range 2.5 m, the blue T and blue inverted T as targets.
-    pub fn rescue() -> Self {
-        let mut templates = Vec::new();
-        // Capacity 4 ≥ 2: cannot fail.
-        let _ = templates.push(objects::BLUE_T);
-        let _ = templates.push(objects::BLUE_INVERTED_T);
-        BrainConfig {
-            pb: PbConfig {
+    pub const fn rescue() -> Self {
+        Self::explorer_with(
+            PbConfig {
                 range_mm: 2500,
-                ..PbConfig::default()
+                ..PbConfig::DEFAULT
             },
-            targets: TargetConfig { templates },
-            ..Self::explorer()
-        }
+            TargetConfig {
+                templates: Vec::from_array([objects::BLUE_T, objects::BLUE_INVERTED_T]),
+            },
+        )
     }
 
-    /// The olfactory test of §IV.A (Table I): exploration and the mushroom bodies.
-    pub fn olfactory() -> Self {
+    /// The olfactory test of §IV.A (Table I): exploration and the mushroom bodies
+    /// ([`explorer`](Self::explorer)).
+    pub const fn olfactory() -> Self {
         Self::explorer()
     }
 
-    /// The visual tests of §IV.B: visual range 4 m, the fan-shaped body learns.
-    pub fn visual() -> Self {
+    /// The visual tests of §IV.B: visual range 4 m, the fan-shaped body learns
+    /// ([`explorer`](Self::explorer)).
+    pub const fn visual() -> Self {
         Self::explorer()
     }
 
-    /// The ellipsoid-body tests of §IV.C: exploration, then homing on a low battery.
-    pub fn ellipsoid() -> Self {
+    /// The ellipsoid-body tests of §IV.C: exploration, then homing on a low battery
+    /// ([`explorer`](Self::explorer)).
+    pub const fn ellipsoid() -> Self {
         Self::explorer()
     }
 
-    /// Curiosity (constant 0.8) and sleep drive exploration and homing.
-    fn explorer() -> Self {
+    /// Curiosity (constant 0.8) and sleep drive exploration and homing: the olfactory, visual
+    /// and ellipsoid presets are this one configuration (a firmware keeps it once).
+    pub const fn explorer() -> Self {
+        Self::explorer_with(
+            PbConfig::DEFAULT,
+            TargetConfig {
+                templates: Vec::new(),
+            },
+        )
+    }
+
+    /// [`explorer`](Self::explorer) with its own visual range and targets (built whole: a
+    /// constant function cannot drop the fields it would replace).
+    const fn explorer_with(pb: PbConfig, targets: TargetConfig) -> Self {
         BrainConfig {
-            mb: MbConfig::default(),
+            mb: MbConfig::DEFAULT,
             bsn: BsnConfig {
                 // Without a margin the selection dithers between exploration and homing while
                 // the battery drains through the crossover (docs/decisions/0004).
                 switch_margin: 2,
                 ..BsnConfig::diagonal()
             },
-            eval: EvalConfig::default(),
-            pb: PbConfig::default(),
-            fb: FbConfig::default(),
-            targets: TargetConfig {
-                templates: Vec::new(),
-            },
+            eval: EvalConfig::DEFAULT,
+            pb,
+            fb: FbConfig::DEFAULT,
+            targets,
             drives: [DriveSource::Constant(0.8), DriveSource::Sleep],
             behaviors: [BehaviorKind::Explore, BehaviorKind::Homing],
-            motion: MotionConfig::default(),
+            motion: MotionConfig::DEFAULT,
         }
     }
 }
@@ -134,13 +144,13 @@ impl BrainConfig<2> {
 impl BrainConfig<4> {
     /// The BSN test of §IV.D: four hypothetical constant drives (1.0, 0.8, 0.8, 0.8) with the
     /// paper's W and Y; behavior 1 explores, 2 homes, 3 and 4 rest.
-    pub fn bsn_test() -> Self {
+    pub const fn bsn_test() -> Self {
         BrainConfig {
-            mb: MbConfig::default(),
+            mb: MbConfig::DEFAULT,
             bsn: BsnConfig::paper(),
-            eval: EvalConfig::default(),
-            pb: PbConfig::default(),
-            fb: FbConfig::default(),
+            eval: EvalConfig::DEFAULT,
+            pb: PbConfig::DEFAULT,
+            fb: FbConfig::DEFAULT,
             targets: TargetConfig {
                 templates: Vec::new(),
             },
@@ -156,7 +166,7 @@ impl BrainConfig<4> {
                 BehaviorKind::Rest,
                 BehaviorKind::Rest,
             ],
-            motion: MotionConfig::default(),
+            motion: MotionConfig::DEFAULT,
         }
     }
 }
@@ -238,19 +248,81 @@ pub struct Brain<S: Scalar, const N: usize> {
 /// Seed offset of the behaviors' random stream (the BSN noise uses the seed itself).
 const BEHAVIOR_STREAM: u64 = 0x9e37_79b9_7f4a_7c15;
 
+/// The values a [`BrainConfig`] derives (trace decays `exp(−1/τ)`, `1/τ`, `h / substeps`,
+/// ...), computed once in `f64`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BrainDerived {
+    /// The mushroom bodies'.
+    pub mb: MbDerived,
+    /// The behavior selection network's.
+    pub bsn: BsnDerived,
+    /// The fan-shaped body's.
+    pub fb: FbDerived,
+}
+
+impl<const N: usize> BrainConfig<N> {
+    /// The derived values.
+    pub const fn derive(&self) -> BrainDerived {
+        BrainDerived {
+            mb: self.mb.derive(),
+            bsn: self.bsn.derive(),
+            fb: self.fb.derive(),
+        }
+    }
+}
+
+/// A configuration together with the values it derives, computed by a constant function: a
+/// `static PreparedConfig` is evaluated at compile time, so [`Brain::from_prepared`] builds
+/// a brain from it with the arithmetic's conversions alone. In fixed point those are integer
+/// operations on the bits of each `f64`: a firmware without a floating-point unit then links
+/// no floating-point code at all. [`Brain::new`] derives the values itself, the same ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreparedConfig<const N: usize> {
+    config: BrainConfig<N>,
+    derived: BrainDerived,
+}
+
+impl<const N: usize> PreparedConfig<N> {
+    /// Derives the values of `config`.
+    pub const fn new(config: BrainConfig<N>) -> Self {
+        let derived = config.derive();
+        PreparedConfig { config, derived }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &BrainConfig<N> {
+        &self.config
+    }
+
+    /// The values it derives.
+    pub fn derived(&self) -> &BrainDerived {
+        &self.derived
+    }
+}
+
 impl<S: Scalar, const N: usize> Brain<S, N> {
     /// A brain at home, before its first robot step; all randomness comes from `seed`.
     pub fn new(cfg: &BrainConfig<N>, seed: u64) -> Self {
+        Self::with(cfg, &cfg.derive(), seed)
+    }
+
+    /// [`new`](Self::new) from a configuration whose derived values are computed already
+    /// (at compile time, for a `static`).
+    pub fn from_prepared(prepared: &PreparedConfig<N>, seed: u64) -> Self {
+        Self::with(&prepared.config, &prepared.derived, seed)
+    }
+
+    fn with(cfg: &BrainConfig<N>, derived: &BrainDerived, seed: u64) -> Self {
         let drive_levels = cfg.drives.map(|d| match d {
             DriveSource::Constant(x) => Some(S::from_f64(x).clamp_to(S::ZERO, S::ONE)),
             DriveSource::Sleep => None,
         });
         Brain {
-            mb: MushroomBody::new(&cfg.mb),
-            bsn: Bsn::new(&cfg.bsn, seed),
+            mb: MushroomBody::with(&cfg.mb, &derived.mb),
+            bsn: Bsn::with(&cfg.bsn, &derived.bsn, seed),
             eval: BehaviorEvaluation::new(&cfg.eval),
             pb: ProtocerebralBridge::new(&cfg.pb),
-            fb: FanShapedBody::new(&cfg.fb),
+            fb: FanShapedBody::with(&cfg.fb, &derived.fb),
             eb: EllipsoidBody::new(),
             templates: cfg.targets.templates.clone(),
             drive_levels,

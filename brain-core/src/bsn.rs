@@ -11,11 +11,11 @@
 //! and a challenger must beat the current winner's count by more than `switch_margin`
 //! spikes (0 in the paper's test: the plain most-spikes rule).
 
-use crate::neuron::{Izhikevich, NeuronConfig, NeuronParams};
+use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams};
 use crate::noise::NoiseSource;
 use crate::observer::Observer;
 use crate::scalar::{Coef, Scalar};
-use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseParams};
+use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseDerived, SynapseParams};
 
 /// Parameters of a BSN with `N` drives and `N` behaviors.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,15 +42,44 @@ pub struct BsnConfig<const N: usize> {
     pub steps_per_robot_step: u32,
 }
 
+/// The values a [`BsnConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
+/// constant, so that a target without a floating-point unit builds its brain with integer
+/// operations only (`crate::brain::PreparedConfig`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BsnDerived {
+    /// The neurons'.
+    pub neuron: NeuronDerived,
+    /// The synapses'.
+    pub synapse: SynapseDerived,
+    /// The factor of the input noise ([`NoiseSource::scale_value`] of `noise_sigma`).
+    pub noise_scale: f64,
+}
+
 impl<const N: usize> BsnConfig<N> {
+    /// The derived values.
+    pub const fn derive(&self) -> BsnDerived {
+        BsnDerived {
+            neuron: self.neuron.derive(),
+            synapse: self.synapse.derive(),
+            noise_scale: NoiseSource::scale_value(self.noise_sigma),
+        }
+    }
+
     /// A BSN where drive `i` serves behavior `i` only: `W_ii = 10`, `Y_jj = +3`, `Y_jk = −3`
     /// (the paper's values without its cross terms).
-    pub fn diagonal() -> Self {
+    pub const fn diagonal() -> Self {
+        let (mut w, mut y) = ([[0.0; N]; N], [[-3.0; N]; N]);
+        let mut j = 0;
+        while j < N {
+            w[j][j] = 10.0;
+            y[j][j] = 3.0;
+            j += 1;
+        }
         BsnConfig {
             neuron: NeuronConfig::CLASS_1,
-            synapse: SynapseConfig::default(),
-            w: core::array::from_fn(|i| core::array::from_fn(|j| if i == j { 10.0 } else { 0.0 })),
-            y: core::array::from_fn(|k| core::array::from_fn(|j| if k == j { 3.0 } else { -3.0 })),
+            synapse: SynapseConfig::DEFAULT,
+            w,
+            y,
             g_drive: 40.0,
             noise_sigma: 2.0,
             window: 100,
@@ -71,10 +100,14 @@ impl<const N: usize> BsnConfig<N> {
 impl BsnConfig<4> {
     /// The paper's first BSN test (§IV.D): W11 = W22 = W33 = W44 = 10;
     /// W12 = W21 = W31 = W32 = W43 = 1.5; Y_jj = 3; Y_jk = −3.
-    pub fn paper() -> Self {
+    pub const fn paper() -> Self {
         let mut cfg = BsnConfig::<4>::diagonal();
-        for (i, j) in [(0, 1), (1, 0), (2, 0), (2, 1), (3, 2)] {
+        let cross = [(0, 1), (1, 0), (2, 0), (2, 1), (3, 2)];
+        let mut k = 0;
+        while k < cross.len() {
+            let (i, j) = cross[k];
             cfg.w[i][j] = 1.5;
+            k += 1;
         }
         cfg
     }
@@ -128,15 +161,20 @@ pub struct Bsn<S: Scalar, const N: usize> {
 impl<S: Scalar, const N: usize> Bsn<S, N> {
     /// A network at rest whose noise is determined by `seed`.
     pub fn new(cfg: &BsnConfig<N>, seed: u64) -> Self {
-        let neuron = NeuronParams::new(&cfg.neuron);
+        Self::with(cfg, &cfg.derive(), seed)
+    }
+
+    /// [`new`](Self::new) with `derived = cfg.derive()` computed beforehand.
+    pub(crate) fn with(cfg: &BsnConfig<N>, derived: &BsnDerived, seed: u64) -> Self {
+        let neuron = NeuronParams::with(&cfg.neuron, &derived.neuron);
         let rest = Izhikevich::new(&neuron);
         Bsn {
             neuron,
-            synapse: SynapseParams::new(&cfg.synapse),
+            synapse: SynapseParams::with(&derived.synapse),
             w: cfg.w.map(|row| row.map(Coef::new)),
             y: cfg.y.map(|row| row.map(Coef::new)),
             g_drive: Coef::new(cfg.g_drive),
-            noise_scale: NoiseSource::scale(cfg.noise_sigma),
+            noise_scale: Coef::new(derived.noise_scale),
             window: cfg.window.max(1),
             switch_margin: cfg.switch_margin,
             steps_per_robot_step: cfg.steps_per_robot_step,

@@ -19,12 +19,25 @@ pub struct EvalConfig<const N: usize> {
     pub serves: [usize; N],
 }
 
-impl<const N: usize> Default for EvalConfig<N> {
-    fn default() -> Self {
+impl<const N: usize> EvalConfig<N> {
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: Self = {
+        let mut serves = [0; N];
+        let mut j = 0;
+        while j < N {
+            serves[j] = j;
+            j += 1;
+        }
         EvalConfig {
             k_eval: 5.0,
-            serves: core::array::from_fn(|j| j),
+            serves,
         }
+    };
+}
+
+impl<const N: usize> Default for EvalConfig<N> {
+    fn default() -> Self {
+        Self::DEFAULT
     }
 }
 

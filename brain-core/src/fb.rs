@@ -87,9 +87,12 @@ pub struct FbConfig {
     pub credit: FbCredit,
 }
 
-impl Default for FbConfig {
-    fn default() -> Self {
-        let spec = |tolerance, period| FeatureSpec { tolerance, period };
+impl FbConfig {
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: FbConfig = {
+        const fn spec(tolerance: u16, period: u16) -> FeatureSpec {
+            FeatureSpec { tolerance, period }
+        }
         FbConfig {
             features: [
                 spec(20, 360),
@@ -109,6 +112,12 @@ impl Default for FbConfig {
             punished_from: 500,
             credit: FbCredit::PunishedShare,
         }
+    };
+}
+
+impl Default for FbConfig {
+    fn default() -> Self {
+        Self::DEFAULT
     }
 }
 
@@ -161,6 +170,8 @@ pub struct FanShapedBody<S: Scalar> {
     jump_to: S,
     escape_threshold: S,
     keep: Coef<S>,
+    /// Whether the punishment values decay (`decay ≠ 0`).
+    decays: bool,
     values: [[Option<ValueMemory<S>>; FB_VALUES]; FEATURES],
     objects: [Option<[i32; FEATURES]>; FB_OBJECTS],
     /// Which remembered objects have punished.
@@ -170,9 +181,46 @@ pub struct FanShapedBody<S: Scalar> {
     punished_before: bool,
 }
 
+/// `1/n` for n = 0..=FB_OBJECTS (0 for n = 0), the shares of a punishment.
+const RECIPROCALS: [f64; FB_OBJECTS + 1] = {
+    let mut r = [0.0; FB_OBJECTS + 1];
+    let mut n = 1;
+    while n <= FB_OBJECTS {
+        r[n] = 1.0 / n as f64;
+        n += 1;
+    }
+    r
+};
+
+/// The values an [`FbConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
+/// constant, so that a target without a floating-point unit builds its brain with integer
+/// operations only (`crate::brain::PreparedConfig`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FbDerived {
+    /// `1 − decay`.
+    pub keep: f64,
+    /// `decay ≠ 0`.
+    pub decays: bool,
+}
+
+impl FbConfig {
+    /// The derived values.
+    pub const fn derive(&self) -> FbDerived {
+        FbDerived {
+            keep: 1.0 - self.decay,
+            decays: self.decay != 0.0,
+        }
+    }
+}
+
 impl<S: Scalar> FanShapedBody<S> {
     /// An empty memory.
     pub fn new(cfg: &FbConfig) -> Self {
+        Self::with(cfg, &cfg.derive())
+    }
+
+    /// [`new`](Self::new) with `derived = cfg.derive()` computed beforehand.
+    pub(crate) fn with(cfg: &FbConfig, derived: &FbDerived) -> Self {
         FanShapedBody {
             cfg: *cfg,
             increment: S::from_f64(cfg.increment),
@@ -181,13 +229,12 @@ impl<S: Scalar> FanShapedBody<S> {
             jump_above: S::from_f64(cfg.jump_above),
             jump_to: S::from_f64(cfg.jump_to),
             escape_threshold: S::from_f64(cfg.escape_threshold),
-            keep: Coef::new(1.0 - cfg.decay),
+            keep: Coef::new(derived.keep),
+            decays: derived.decays,
             values: [[None; FB_VALUES]; FEATURES],
             objects: [None; FB_OBJECTS],
             punishers: [false; FB_OBJECTS],
-            reciprocal: core::array::from_fn(|n| {
-                Coef::new(if n == 0 { 0.0 } else { 1.0 / n as f64 })
-            }),
+            reciprocal: RECIPROCALS.map(Coef::new),
             punished_before: false,
         }
     }
@@ -298,7 +345,7 @@ impl<S: Scalar> FanShapedBody<S> {
         }
         // An event begins only when a punished step has an object to blame.
         self.punished_before = punished && (self.punished_before || update.punishment_event);
-        if self.cfg.decay != 0.0 {
+        if self.decays {
             for m in self.values.iter_mut().flatten().flatten() {
                 m.pv = self.keep * m.pv;
             }

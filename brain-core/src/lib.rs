@@ -36,6 +36,7 @@
 pub mod behavior;
 pub mod brain;
 pub mod bsn;
+pub mod const_math;
 pub mod digest;
 pub mod eb;
 pub mod eval;
@@ -56,7 +57,9 @@ pub mod trig;
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 pub use behavior::{BehaviorKind, MotionConfig};
-pub use brain::{Brain, BrainConfig, DriveSource, StepOutput, Telemetry};
+pub use brain::{
+    Brain, BrainConfig, BrainDerived, DriveSource, PreparedConfig, StepOutput, Telemetry,
+};
 pub use bsn::{Bsn, BsnConfig, BsnOutput};
 pub use eb::{EllipsoidBody, TargetReport};
 pub use eval::{BehaviorEvaluation, EvalConfig, Verdict};

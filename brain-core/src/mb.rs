@@ -19,11 +19,11 @@
 //! levels held, and reads out the pre-motor spike counts: the larger count, if it reaches
 //! `min_spikes`, proposes escape or approach; a tie proposes nothing.
 
-use crate::neuron::{Izhikevich, NeuronConfig, NeuronParams};
+use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams};
 use crate::observer::Observer;
 use crate::scalar::{Coef, Scalar};
-use crate::stdp::{PlasticSynapses, StdpConfig, StdpParams};
-use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseParams};
+use crate::stdp::{PlasticSynapses, StdpConfig, StdpDerived, StdpParams};
+use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseDerived, SynapseParams};
 
 /// Number of odor channels of the paper's network (Odor1, Odor2).
 pub const PAPER_ODORS: usize = 2;
@@ -56,19 +56,46 @@ pub struct MbConfig {
     pub ltp_gate: LtpGate,
 }
 
+/// The values an [`MbConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
+/// constant, so that a target without a floating-point unit builds its brain with integer
+/// operations only (`crate::brain::PreparedConfig`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MbDerived {
+    /// The neurons'.
+    pub neuron: NeuronDerived,
+    /// The synapses'.
+    pub synapse: SynapseDerived,
+    /// The plastic synapses'.
+    pub stdp: StdpDerived,
+}
+
+impl MbConfig {
+    /// The derived values.
+    pub const fn derive(&self) -> MbDerived {
+        MbDerived {
+            neuron: self.neuron.derive(),
+            synapse: self.synapse.derive(),
+            stdp: self.stdp.derive(),
+        }
+    }
+
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: MbConfig = MbConfig {
+        neuron: NeuronConfig::CLASS_1,
+        synapse: SynapseConfig::DEFAULT,
+        stdp: StdpConfig::DEFAULT,
+        g_in: 50.0,
+        w_excitatory: 10.0,
+        w_inhibitory: -3.0,
+        steps_per_robot_step: 100,
+        min_spikes: 1,
+        ltp_gate: LtpGate::DEFAULT,
+    };
+}
+
 impl Default for MbConfig {
     fn default() -> Self {
-        MbConfig {
-            neuron: NeuronConfig::CLASS_1,
-            synapse: SynapseConfig::default(),
-            stdp: StdpConfig::default(),
-            g_in: 50.0,
-            w_excitatory: 10.0,
-            w_inhibitory: -3.0,
-            steps_per_robot_step: 100,
-            min_spikes: 1,
-            ltp_gate: LtpGate::default(),
-        }
+        Self::DEFAULT
     }
 }
 
@@ -85,9 +112,14 @@ pub enum LtpGate {
     },
 }
 
+impl LtpGate {
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: LtpGate = LtpGate::Reinforcement { threshold: 0.1 };
+}
+
 impl Default for LtpGate {
     fn default() -> Self {
-        LtpGate::Reinforcement { threshold: 0.1 }
+        Self::DEFAULT
     }
 }
 
@@ -244,12 +276,17 @@ pub struct MushroomBody<S: Scalar, const O: usize = PAPER_ODORS> {
 impl<S: Scalar, const O: usize> MushroomBody<S, O> {
     /// A network at rest with every plastic weight at `w_init`.
     pub fn new(cfg: &MbConfig) -> Self {
-        let neuron = NeuronParams::new(&cfg.neuron);
-        let stdp = StdpParams::new(&cfg.stdp);
+        Self::with(cfg, &cfg.derive())
+    }
+
+    /// [`new`](Self::new) with `derived = cfg.derive()` computed beforehand.
+    pub(crate) fn with(cfg: &MbConfig, derived: &MbDerived) -> Self {
+        let neuron = NeuronParams::with(&cfg.neuron, &derived.neuron);
+        let stdp = StdpParams::with(&cfg.stdp, &derived.stdp);
         let rest = Izhikevich::new(&neuron);
         MushroomBody {
             neuron,
-            synapse: SynapseParams::new(&cfg.synapse),
+            synapse: SynapseParams::with(&derived.synapse),
             stdp,
             g_in: Coef::new(cfg.g_in),
             w_excitatory: Coef::new(cfg.w_excitatory),

@@ -98,10 +98,38 @@ pub struct NeuronParams<S: Scalar> {
     substeps: u16,
 }
 
+/// The values a [`NeuronConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
+/// constant, so that a target without a floating-point unit builds its brain with integer
+/// operations only (`crate::brain::PreparedConfig`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NeuronDerived {
+    /// Length of one Euler step, `h / substeps`.
+    pub dt: f64,
+}
+
+impl NeuronConfig {
+    /// Euler sub-steps per network step; 0 is treated as 1.
+    const fn substeps_or_one(&self) -> u16 {
+        if self.substeps == 0 { 1 } else { self.substeps }
+    }
+
+    /// The derived values.
+    pub const fn derive(&self) -> NeuronDerived {
+        NeuronDerived {
+            dt: self.h / self.substeps_or_one() as f64,
+        }
+    }
+}
+
 impl<S: Scalar> NeuronParams<S> {
     /// Converts the configuration. `substeps = 0` is treated as 1.
     pub fn new(cfg: &NeuronConfig) -> Self {
-        let substeps = cfg.substeps.max(1);
+        Self::with(cfg, &cfg.derive())
+    }
+
+    /// [`new`](Self::new) with `derived = cfg.derive()` computed beforehand.
+    pub(crate) fn with(cfg: &NeuronConfig, derived: &NeuronDerived) -> Self {
+        let substeps = cfg.substeps_or_one();
         NeuronParams {
             a: Coef::new(cfg.a),
             b: Coef::new(cfg.b),
@@ -113,7 +141,7 @@ impl<S: Scalar> NeuronParams<S> {
             v_peak: S::from_f64(cfg.v_peak),
             v_min: S::from_f64(cfg.v_min),
             v0: S::from_f64(cfg.v0),
-            dt: Coef::new(cfg.h / substeps as f64),
+            dt: Coef::new(derived.dt),
             substeps,
         }
     }

@@ -59,7 +59,13 @@ impl NoiseSource {
     /// The factor that turns [`NoiseSource::next_q16`] into a deviate of standard deviation
     /// `sigma`.
     pub fn scale<S: Scalar>(sigma: f64) -> Coef<S> {
-        Coef::new(sigma * IRWIN_HALL_SCALE)
+        Coef::new(Self::scale_value(sigma))
+    }
+
+    /// The value of [`scale`](Self::scale), in `f64` (a constant function, for the values a
+    /// configuration derives).
+    pub const fn scale_value(sigma: f64) -> f64 {
+        sigma * IRWIN_HALL_SCALE
     }
 
     /// Feeds a fingerprint of the generator state to `f` (for state digests): the next two

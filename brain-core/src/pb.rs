@@ -15,12 +15,17 @@ pub struct PbConfig {
     pub front_half_angle: u16,
 }
 
+impl PbConfig {
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: PbConfig = PbConfig {
+        range_mm: 4000,
+        front_half_angle: 16_384,
+    };
+}
+
 impl Default for PbConfig {
     fn default() -> Self {
-        PbConfig {
-            range_mm: 4000,
-            front_half_angle: 16_384,
-        }
+        Self::DEFAULT
     }
 }
 

@@ -16,6 +16,7 @@
 //! step, which postsynaptic neurons may potentiate; depression is never gated. The mushroom
 //! bodies use this for dopamine-like reinforcement (see [`crate::mb::LtpGate`]).
 
+use crate::const_math;
 use crate::scalar::{Coef, Scalar};
 
 /// STDP and decay parameters.
@@ -39,18 +40,23 @@ pub struct StdpConfig {
     pub decay_period: u32,
 }
 
+impl StdpConfig {
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: StdpConfig = StdpConfig {
+        a_plus: 0.8,
+        a_minus: 0.2,
+        tau_plus: 20.0,
+        tau_minus: 20.0,
+        w_max: 20.0,
+        w_init: 0.05,
+        decay: 0.01,
+        decay_period: 100,
+    };
+}
+
 impl Default for StdpConfig {
     fn default() -> Self {
-        StdpConfig {
-            a_plus: 0.8,
-            a_minus: 0.2,
-            tau_plus: 20.0,
-            tau_minus: 20.0,
-            w_max: 20.0,
-            w_init: 0.05,
-            decay: 0.01,
-            decay_period: 100,
-        }
+        Self::DEFAULT
     }
 }
 
@@ -67,24 +73,58 @@ pub struct StdpParams<S: Scalar> {
     decay_period: u32,
 }
 
+/// The values a [`StdpConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
+/// constant, so that a target without a floating-point unit builds its brain with integer
+/// operations only (`crate::brain::PreparedConfig`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StdpDerived {
+    /// `exp(−1/τ₊)` (0 for τ₊ ≤ 0).
+    pub pre_decay: f64,
+    /// `exp(−1/τ₋)` (0 for τ₋ ≤ 0).
+    pub post_decay: f64,
+    /// `1 − decay`.
+    pub keep: f64,
+    /// The upper weight bound, at least 0.
+    pub w_max: f64,
+}
+
+/// `exp(−1/τ)`, 0 for τ ≤ 0.
+const fn trace_decay(tau: f64) -> f64 {
+    if tau > 0.0 {
+        const_math::exp(-1.0 / tau)
+    } else {
+        0.0
+    }
+}
+
+impl StdpConfig {
+    /// The derived values.
+    pub const fn derive(&self) -> StdpDerived {
+        StdpDerived {
+            pre_decay: trace_decay(self.tau_plus),
+            post_decay: trace_decay(self.tau_minus),
+            keep: 1.0 - self.decay,
+            w_max: self.w_max.max(0.0),
+        }
+    }
+}
+
 impl<S: Scalar> StdpParams<S> {
-    /// Converts the configuration (trace decays `exp(−1/τ)` are computed here, once).
+    /// Converts the configuration.
     pub fn new(cfg: &StdpConfig) -> Self {
-        let trace_decay = |tau: f64| {
-            if tau > 0.0 {
-                libm::exp(-1.0 / tau)
-            } else {
-                0.0
-            }
-        };
+        Self::with(cfg, &cfg.derive())
+    }
+
+    /// [`new`](Self::new) with `derived = cfg.derive()` computed beforehand.
+    pub(crate) fn with(cfg: &StdpConfig, derived: &StdpDerived) -> Self {
         StdpParams {
             a_plus: Coef::new(cfg.a_plus),
             a_minus: Coef::new(cfg.a_minus),
-            pre_decay: Coef::new(trace_decay(cfg.tau_plus)),
-            post_decay: Coef::new(trace_decay(cfg.tau_minus)),
-            w_max: S::from_f64(cfg.w_max.max(0.0)),
+            pre_decay: Coef::new(derived.pre_decay),
+            post_decay: Coef::new(derived.post_decay),
+            w_max: S::from_f64(derived.w_max),
             w_init: S::from_f64(cfg.w_init),
-            keep: Coef::new(1.0 - cfg.decay),
+            keep: Coef::new(derived.keep),
             decay_period: cfg.decay_period,
         }
     }

@@ -16,9 +16,14 @@ pub struct SynapseConfig {
     pub tau: f64,
 }
 
+impl SynapseConfig {
+    /// The defaults: the values in the fields' documentation.
+    pub const DEFAULT: SynapseConfig = SynapseConfig { tau: 40.0 };
+}
+
 impl Default for SynapseConfig {
     fn default() -> Self {
-        SynapseConfig { tau: 40.0 }
+        Self::DEFAULT
     }
 }
 
@@ -33,13 +38,39 @@ pub struct SynapseParams<S: Scalar> {
     e: Coef<S>,
 }
 
+/// The values a [`SynapseConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
+/// constant, so that a target without a floating-point unit builds its brain with integer
+/// operations only (`crate::brain::PreparedConfig`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SynapseDerived {
+    /// `1 − 1/τ_s`.
+    pub x_decay: f64,
+    /// `1/τ_s`.
+    pub inv_tau: f64,
+}
+
+impl SynapseConfig {
+    /// The derived values; τ_s below 1 step is treated as 1.
+    pub const fn derive(&self) -> SynapseDerived {
+        let tau = if self.tau >= 1.0 { self.tau } else { 1.0 };
+        SynapseDerived {
+            x_decay: 1.0 - 1.0 / tau,
+            inv_tau: 1.0 / tau,
+        }
+    }
+}
+
 impl<S: Scalar> SynapseParams<S> {
     /// Converts the configuration; τ_s below 1 step is treated as 1.
     pub fn new(cfg: &SynapseConfig) -> Self {
-        let tau = if cfg.tau >= 1.0 { cfg.tau } else { 1.0 };
+        Self::with(&cfg.derive())
+    }
+
+    /// [`new`](Self::new) from the configuration's derived values.
+    pub(crate) fn with(derived: &SynapseDerived) -> Self {
         SynapseParams {
-            x_decay: Coef::new(1.0 - 1.0 / tau),
-            inv_tau: Coef::new(1.0 / tau),
+            x_decay: Coef::new(derived.x_decay),
+            inv_tau: Coef::new(derived.inv_tau),
             e: Coef::new(core::f64::consts::E),
         }
     }

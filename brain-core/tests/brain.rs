@@ -5,7 +5,8 @@ use brain_core::behavior::DEGREE;
 use brain_core::io::{SONARS, contact};
 use brain_core::objects::{BLUE_T, GREEN_T};
 use brain_core::{
-    Behavior, Brain, BrainConfig, Detection, Fixed, Level, Odometry, Reason, Scalar, SensorFrame,
+    Behavior, Brain, BrainConfig, BrainDerived, Detection, Fixed, Level, Odometry, PreparedConfig,
+    Reason, Scalar, SensorFrame,
 };
 
 mod common;
@@ -367,6 +368,49 @@ fn same_seed_same_digests_different_seed_different_digests() {
     }
     println!(
         "one changed odor level at step 100: {differ} of 200 later states (and digests) differ"
+    );
+}
+
+#[test]
+fn the_olfactory_visual_and_ellipsoid_presets_are_the_explorer() {
+    // The firmware keeps the three as one prepared configuration.
+    let explorer = BrainConfig::explorer();
+    assert_eq!(BrainConfig::olfactory(), explorer);
+    assert_eq!(BrainConfig::visual(), explorer);
+    assert_eq!(BrainConfig::ellipsoid(), explorer);
+    assert_ne!(BrainConfig::rescue(), explorer);
+}
+
+/// A preset prepared at compile time, as the firmware keeps it.
+static RESCUE: PreparedConfig<2> = PreparedConfig::new(BrainConfig::rescue());
+static BSN_TEST: PreparedConfig<4> = PreparedConfig::new(BrainConfig::<4>::bsn_test());
+
+#[test]
+fn a_brain_from_a_prepared_configuration_is_the_brain_new_builds() {
+    // The values derived at compile time (the static's initializer) are those derived at
+    // run time, bit for bit ...
+    let derived: &BrainDerived = RESCUE.derived();
+    assert_eq!(derived, &BrainConfig::rescue().derive());
+    assert_eq!(RESCUE.config(), &BrainConfig::rescue());
+    // ... and so are the brains and every robot step after, in both arithmetics.
+    fn same<S: Scalar, const N: usize>(p: &PreparedConfig<N>, frames: &[SensorFrame]) {
+        for seed in [1, 7] {
+            let mut a = Brain::<S, N>::from_prepared(p, seed);
+            let mut b = Brain::<S, N>::new(p.config(), seed);
+            assert_eq!(a, b);
+            for f in frames {
+                assert_eq!(a.step(f), b.step(f));
+            }
+        }
+    }
+    let frames = scripted_frames(120);
+    same::<Fixed, 2>(&RESCUE, &frames);
+    same::<f64, 2>(&RESCUE, &frames);
+    same::<Fixed, 4>(&BSN_TEST, &frames);
+    // The trace decay exp(−1/20), from the constant exp: libm's value.
+    assert_eq!(
+        derived.mb.stdp.pre_decay.to_bits(),
+        libm::exp(-1.0 / 20.0).to_bits()
     );
 }
 
