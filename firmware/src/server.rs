@@ -20,7 +20,7 @@
 #[cfg(feature = "cycles")]
 use brain_core::Observer;
 use brain_core::io::MAX_DETECTIONS;
-use brain_core::{Brain, BrainConfig, SensorFrame, StepOutput, TargetReport};
+use brain_core::{Brain, BrainConfig, PreparedConfig, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
     CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameError, HostMsg, HostMsgDecoder, MAX_FRAME,
@@ -67,22 +67,27 @@ enum AnyBrain {
     Four(Brain<Scalar, 4>),
 }
 
+/// The 2-drive presets, their derived values computed at compile time: building a brain
+/// from them takes integer operations only, so the image links no floating-point code
+/// (`cargo xtask size` checks it). The olfactory, visual and ellipsoid presets are one
+/// configuration, `BrainConfig::explorer()` (brain-core's `presets` test), kept once.
+static EXPLORER: PreparedConfig<2> = PreparedConfig::new(BrainConfig::explorer());
+static RESCUE: PreparedConfig<2> = PreparedConfig::new(BrainConfig::rescue());
+#[cfg(feature = "bsn-test")]
+static BSN_TEST: PreparedConfig<4> = PreparedConfig::new(BrainConfig::<4>::bsn_test());
+
 impl AnyBrain {
     fn new(preset: Preset, seed: u64) -> Self {
-        // One call of `Brain::<Fixed, 2>::new` for the four 2-drive presets.
-        let cfg = match preset {
-            Preset::Olfactory => BrainConfig::olfactory(),
-            Preset::Visual => BrainConfig::visual(),
-            Preset::Ellipsoid => BrainConfig::ellipsoid(),
-            Preset::Rescue => BrainConfig::rescue(),
+        // One call of `Brain::<Fixed, 2>::from_prepared` for the four 2-drive presets.
+        let prepared = match preset {
+            Preset::Olfactory | Preset::Visual | Preset::Ellipsoid => &EXPLORER,
+            Preset::Rescue => &RESCUE,
             #[cfg(feature = "bsn-test")]
-            Preset::BsnTest => {
-                return AnyBrain::Four(Brain::new(&BrainConfig::<4>::bsn_test(), seed));
-            }
+            Preset::BsnTest => return AnyBrain::Four(Brain::from_prepared(&BSN_TEST, seed)),
             #[cfg(not(feature = "bsn-test"))]
             Preset::BsnTest => return AnyBrain::Empty,
         };
-        AnyBrain::Two(Brain::new(&cfg, seed))
+        AnyBrain::Two(Brain::from_prepared(prepared, seed))
     }
 
     /// One robot step.

@@ -50,7 +50,9 @@ pub struct StaticSize {
     pub stack_region: (u32, u32),
     /// Symbols of `core::fmt` (its formatting machinery; should be none).
     pub fmt_symbols: usize,
-    /// Soft-float routines for `f64` (`__aeabi_d*`, `__*df*`; should be none).
+    /// Floating-point routines: soft float for `f64` and `f32` (`__aeabi_d*`, `__aeabi_f*`,
+    /// `__*df3`, `__*sf3`, the conversions) and libm (should be none: the presets' derived
+    /// values are computed at compile time, `brain_core::PreparedConfig`).
     pub soft_float_symbols: Vec<String>,
 }
 
@@ -92,15 +94,7 @@ pub fn static_size(path: &Path) -> Result<StaticSize, String> {
         .symbols
         .iter()
         .map(|s| s.name.as_str())
-        .filter(|n| {
-            n.starts_with("__aeabi_d")
-                || n.starts_with("__aeabi_i2d")
-                || n.starts_with("__aeabi_ui2d")
-                || n.starts_with("__aeabi_l2d")
-                || n.starts_with("__aeabi_ul2d")
-                || n.starts_with("__aeabi_f2d")
-                || (n.starts_with("__") && n.ends_with("df3"))
-        })
+        .filter(|n| is_floating_point(n))
         .map(str::to_string)
         .collect();
     soft_float_symbols.sort();
@@ -539,6 +533,30 @@ fn figure(st: &StaticSize, stack: &StackUse, out_dir: &Path) -> Result<Vec<PathB
     host_sim::figures::write_bars(&bars, out_dir, "size").map_err(|e| e.to_string())
 }
 
+/// Whether a symbol is floating-point code: a soft-float routine of compiler-builtins (the
+/// ARM EABI names and the generic ones) or a libm function.
+fn is_floating_point(name: &str) -> bool {
+    const EABI: [&str; 12] = [
+        "__aeabi_d",
+        "__aeabi_f",
+        "__aeabi_i2d",
+        "__aeabi_ui2d",
+        "__aeabi_l2d",
+        "__aeabi_ul2d",
+        "__aeabi_i2f",
+        "__aeabi_ui2f",
+        "__aeabi_l2f",
+        "__aeabi_ul2f",
+        "__aeabi_cdcmp",
+        "__aeabi_cfcmp",
+    ];
+    let generic = name.starts_with("__")
+        && ["df3", "sf3", "df2", "sf2", "dfsi", "sfsi", "sidf", "sisf"]
+            .iter()
+            .any(|end| name.ends_with(end));
+    EABI.iter().any(|p| name.starts_with(p)) || generic || name.contains("4libm")
+}
+
 /// Prints the report and draws it into `out_dir`; `Err` when a budget or a check fails.
 pub fn report(image: &Path, scenario: &Path, out_dir: &Path) -> Result<(), String> {
     let st = static_size(image)?;
@@ -597,19 +615,55 @@ pub fn report(image: &Path, scenario: &Path, out_dir: &Path) -> Result<(), Strin
             )
         }
     );
+    let float_ok = st.soft_float_symbols.is_empty();
     println!(
-        "  f64 soft-float  {}",
-        if st.soft_float_symbols.is_empty() {
+        "  floating point  {}",
+        if float_ok {
             "absent".to_string()
         } else {
-            st.soft_float_symbols.join(" ")
+            format!(
+                "{} (it should stay out of the fixed-point image)",
+                st.soft_float_symbols.join(" ")
+            )
         }
     );
-    if flash_ok && ram_ok && fmt_ok {
+    if flash_ok && ram_ok && fmt_ok && float_ok {
         println!("size: pass");
         Ok(())
     } else {
         println!("size: FAIL");
-        Err("the firmware image is over its budget".into())
+        Err("the firmware image is over its budget or links code it should not".into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_floating_point;
+
+    #[test]
+    fn floating_point_symbols_are_recognised() {
+        for name in [
+            "__aeabi_dadd",
+            "__aeabi_dcmpeq",
+            "__aeabi_d2f",
+            "__aeabi_ui2d",
+            "__aeabi_fmul",
+            "__aeabi_i2f",
+            "__adddf3",
+            "__mulsf3",
+            "__fixdfsi",
+            "_ZN4libm4math3exp3exp17h0123456789abcdefE",
+        ] {
+            assert!(is_floating_point(name), "{name}");
+        }
+        for name in [
+            "__aeabi_memcpy8",
+            "__aeabi_llsr",
+            "__aeabi_uldivmod",
+            "_ZN10brain_core6scalar9FixedCoef3new17h0123456789abcdefE",
+            "main",
+        ] {
+            assert!(!is_floating_point(name), "{name}");
+        }
     }
 }
