@@ -186,7 +186,11 @@ enum Kind {
     Integer,
     /// `mantissa = 1`, `shift` 1 to 31 (1/2, 1/4, ...): a rounding shift of `x`, no product.
     PowerOfTwo,
-    /// Any other `shift` from 1 to 31: the product's two halves shifted apart.
+    /// `shift` 1 to 31 and `|mantissa| < 2^shift` (a parameter below 1 in magnitude, such
+    /// as a decay factor): the product's two halves shifted apart; the result cannot leave
+    /// the range of `x`, so it is not saturated.
+    Fraction,
+    /// Any other `shift` from 1 to 31: the product's two halves shifted apart, saturated.
     Split,
 }
 
@@ -251,6 +255,8 @@ impl FixedCoef {
             Kind::Integer
         } else if mantissa == 1 {
             Kind::PowerOfTwo
+        } else if mantissa.unsigned_abs() < 1 << shift {
+            Kind::Fraction
         } else {
             Kind::Split
         };
@@ -314,17 +320,29 @@ impl FixedCoef {
                 let wide = (x.to_bits() as i64) * (self.mantissa as i64);
                 Fixed::from_bits(fit_halves(wide as i32, (wide >> 32) as i32))
             }
+            Kind::Fraction => {
+                // |x · mantissa / 2^s| < |x| ≤ 2³¹ and |mantissa / 2^s| ≤ 1 − 2⁻³¹: the
+                // rounded quotient is an i32, its low word.
+                Fixed::from_bits(self.split_halves(x, s).0)
+            }
             Kind::Split => {
-                // Shifts 1..=31, on the two 32-bit halves (no variable 64-bit shift): the
-                // rounding term 2^(s−1) enters the low word with its carry, then the halves
-                // shift right. |wide| ≤ 2⁶¹ keeps the high word's increment from overflowing.
-                let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-                let (lo, carry) = (wide as u32).overflowing_add(1u32 << (s - 1));
-                let hi = ((wide >> 32) as i32) + i32::from(carry);
-                let q_lo = (lo >> s) | ((hi as u32) << (32 - s));
-                Fixed::from_bits(fit_halves(q_lo as i32, hi >> s))
+                let (lo, hi) = self.split_halves(x, s);
+                Fixed::from_bits(fit_halves(lo, hi))
             }
         }
+    }
+
+    /// `round(x · mantissa / 2^s)` for shifts 1..=31 as (low word, high word), on the two
+    /// 32-bit halves of the product (no variable 64-bit shift): the rounding term 2^(s−1)
+    /// enters the low word with its carry, then the halves shift right. |wide| ≤ 2⁶¹ keeps
+    /// the high word's increment from overflowing.
+    #[inline(always)]
+    fn split_halves(self, x: Fixed, s: u32) -> (i32, i32) {
+        let wide = (x.to_bits() as i64) * (self.mantissa as i64);
+        let (lo, carry) = (wide as u32).overflowing_add(1u32 << (s - 1));
+        let hi = ((wide >> 32) as i32) + i32::from(carry);
+        let q_lo = (lo >> s) | ((hi as u32) << (32 - s));
+        (q_lo as i32, hi >> s)
     }
 }
 
@@ -738,7 +756,10 @@ mod tests {
             -(5 << 11),
         ];
         for shift in 0..=MAX_COEF_SHIFT {
-            for &m in &edges_m {
+            // Where the parameter's magnitude crosses 1 (Fraction against Split).
+            let one = 1i32.checked_shl(shift).filter(|&o| o <= mantissa_max);
+            let near_one = one.map(|o| [o - 1, 1 - o, o, -o, o + 1, -o - 1]);
+            for &m in edges_m.iter().chain(near_one.iter().flatten()) {
                 for &x in &edges_x {
                     let c = FixedCoef::from_parts(m, shift);
                     let x = Fixed::from_bits(x);
@@ -770,8 +791,11 @@ mod tests {
         assert_eq!(kind(-3.0), Kind::Integer);
         assert_eq!(kind(1.0), Kind::Integer);
         assert_eq!(kind(0.02), Kind::High);
-        assert_eq!(kind(0.975), Kind::Split);
-        assert_eq!(kind(-0.5), Kind::Split);
+        assert_eq!(kind(0.975), Kind::Fraction);
+        assert_eq!(kind(-0.5), Kind::Fraction);
+        assert_eq!(kind(-0.75), Kind::Fraction);
+        assert_eq!(kind(core::f64::consts::E), Kind::Split);
+        assert_eq!(kind(-1.5), Kind::Split);
         // A reduced shift of 32 is kept as twice the mantissa at 33, for one High formula.
         let c = FixedCoef::new(0.075);
         assert!(c.kind == Kind::High && c.shift >= 33, "{c:?}");

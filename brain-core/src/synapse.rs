@@ -89,11 +89,11 @@ impl<S: Scalar> AlphaSynapse<S> {
     /// Advances one network step, given whether the presynaptic neuron spiked.
     #[inline]
     pub fn step(&mut self, p: &SynapseParams<S>, spiked: bool) {
-        self.x = p.x_decay * self.x;
+        self.x = p.x_decay.times(self.x);
         if spiked {
             self.x += S::ONE;
         }
-        self.s += p.inv_tau * (p.e * self.x - self.s);
+        self.s += p.inv_tau.times(p.e.times(self.x) - self.s);
     }
 
     /// [`step`](Self::step), skipped where its result is known: `rest` is `true` once a step
