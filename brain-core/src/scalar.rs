@@ -757,7 +757,9 @@ mod tests {
         ];
         for shift in 0..=MAX_COEF_SHIFT {
             // Where the parameter's magnitude crosses 1 (Fraction against Split).
-            let one = 1i32.checked_shl(shift).filter(|&o| o <= mantissa_max);
+            let one = 1i32
+                .checked_shl(shift)
+                .filter(|&o| o > 0 && o <= mantissa_max);
             let near_one = one.map(|o| [o - 1, 1 - o, o, -o, o + 1, -o - 1]);
             for &m in edges_m.iter().chain(near_one.iter().flatten()) {
                 for &x in &edges_x {
