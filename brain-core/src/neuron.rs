@@ -189,6 +189,9 @@ impl<S: Scalar> Izhikevich<S> {
         i: S,
         rest: &mut Option<u64>,
     ) -> bool {
+        if !S::NEURONS_REST {
+            return self.step(p, i);
+        }
         let input = i.to_bits_u64();
         if *rest == Some(input) {
             return false;
@@ -262,12 +265,39 @@ mod tests {
     #[test]
     fn a_neuron_at_rest_is_skipped_with_the_same_results() {
         // Fixed point comes to rest within the long silent stretches (some 800 steps after
-        // the initial state); f64 does not, and only must give the same results.
+        // the initial state); f64 does not look for a rest, and only must give the same
+        // results.
         let (fixed, float) = (
             skipping_matches_stepping::<Fixed>(),
             skipping_matches_stepping::<f64>(),
         );
         assert!(fixed > 1000, "skipped: fixed {fixed}, f64 {float}");
+    }
+
+    /// Network steps until a plain `step` under a steady input `level` first leaves `v` and
+    /// `u` unchanged, bit for bit (`None` within `limit`).
+    fn steps_to_rest<S: Scalar>(level: f64, limit: usize) -> Option<usize> {
+        let p = NeuronParams::<S>::new(&NeuronConfig::CLASS_1);
+        let mut n = Izhikevich::new(&p);
+        let i = S::from_f64(level);
+        (1..=limit).find(|_| {
+            let (v, u) = (n.v.to_bits_u64(), n.u.to_bits_u64());
+            let spiked = n.step(&p, i);
+            !spiked && n.v.to_bits_u64() == v && n.u.to_bits_u64() == u
+        })
+    }
+
+    #[test]
+    fn how_soon_each_arithmetic_comes_to_rest() {
+        // What `Scalar::NEURONS_REST` rests on: fixed point soon, f32 under some steady
+        // inputs, f64 only after thousands of steps of one held input, if at all.
+        let fixed = steps_to_rest::<Fixed>(0.0, 20_000);
+        assert!(fixed.is_some_and(|n| n < 2_000), "fixed: {fixed:?}");
+        assert!(steps_to_rest::<f32>(10.0, 20_000).is_some());
+        assert_eq!(steps_to_rest::<f64>(0.0, 20_000), None);
+        assert_eq!(steps_to_rest::<f64>(10.0, 20_000), None);
+        assert!(steps_to_rest::<f64>(20.0, 20_000).is_some_and(|n| n > 3_000));
+        const { assert!(Fixed::NEURONS_REST && f32::NEURONS_REST && !f64::NEURONS_REST) };
     }
 
     #[test]

@@ -86,6 +86,11 @@ pub trait Scalar:
     fn from_q16(q: i32) -> Self;
     /// The raw bits of the value, for state digests (bit-for-bit comparisons).
     fn to_bits_u64(self) -> u64;
+    /// Whether [`Izhikevich::step_unless_at_rest`](crate::neuron::Izhikevich::step_unless_at_rest)
+    /// looks for a rest: a neuron of this arithmetic comes to an exact rest often enough for
+    /// the check to pay. A hint for speed only: a step skipped at rest and a step computed
+    /// give the same bits.
+    const NEURONS_REST: bool;
 
     /// The representation of a model parameter (see [`Coef`]).
     type CoefRepr: Copy + PartialEq + fmt::Debug;
@@ -536,6 +541,8 @@ impl Scalar for Fixed {
     const ZERO: Self = Fixed(I16F16::ZERO);
     const ONE: Self = Fixed(I16F16::ONE);
     const NAME: &'static str = "fixed";
+    /// Measured: 50–94 % of the neuron steps are skipped in the seven scenarios.
+    const NEURONS_REST: bool = true;
 
     #[inline]
     fn from_f64(x: f64) -> Self {
@@ -600,6 +607,9 @@ impl Scalar for Fixed {
 impl Scalar for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
+    /// Measured: no neuron step at rest in the seven scenarios (10 seeds each, 14.3 million
+    /// steps); a neuron comes to rest only under a steady input held for thousands of steps.
+    const NEURONS_REST: bool = false;
     const NAME: &'static str = "f64";
 
     #[inline]
@@ -663,6 +673,9 @@ impl Scalar for f32 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
     const NAME: &'static str = "f32";
+    /// Coarser than f64: a neuron under a steady sub-threshold input rests within 20,000
+    /// steps (`neuron.rs` tests).
+    const NEURONS_REST: bool = true;
 
     #[inline]
     fn from_f64(x: f64) -> Self {
