@@ -100,8 +100,11 @@ fn functions(image: &Path) -> Result<Vec<(u32, String)>, String> {
 }
 
 /// Executed instructions per function.
-fn per_function(per_addr: &HashMap<u32, u64>, funcs: &[(u32, String)]) -> HashMap<String, u64> {
-    let mut out: HashMap<String, u64> = HashMap::new();
+fn per_function<N: Copy + Default + std::ops::AddAssign>(
+    per_addr: &HashMap<u32, N>,
+    funcs: &[(u32, String)],
+) -> HashMap<String, N> {
+    let mut out: HashMap<String, N> = HashMap::new();
     for (&a, &n) in per_addr {
         let at = funcs.partition_point(|(start, _)| *start <= a);
         let name = match at {
@@ -160,13 +163,6 @@ fn per_line(
     Ok(out)
 }
 
-/// Line `line` (from 1) of `root`/`file`, trimmed, if it can be read.
-fn source_text(root: &str, file: &str, line: u32) -> Option<String> {
-    let text = std::fs::read_to_string(Path::new(root).join(file)).ok()?;
-    let l = text.lines().nth(line.checked_sub(1)? as usize)?;
-    Some(l.trim().to_string())
-}
-
 /// Runs the rescue episode for `steps` robot steps with QEMU's execution log, and counts.
 fn run(image: &Path, scenario: &Scenario, steps: u32) -> Result<HashMap<u32, u64>, String> {
     let dir = std::env::temp_dir().join(format!("flybrain-profile-{}", std::process::id()));
@@ -193,24 +189,67 @@ fn run(image: &Path, scenario: &Scenario, steps: u32) -> Result<HashMap<u32, u64
     counts
 }
 
+/// The instructions the long run executed at each address beyond the short one.
+fn difference(short: &HashMap<u32, u64>, long: &HashMap<u32, u64>) -> HashMap<u32, i64> {
+    long.iter()
+        .map(|(&a, &n)| (a, n as i64 - short.get(&a).copied().unwrap_or(0) as i64))
+        .filter(|&(_, d)| d != 0)
+        .collect()
+}
+
+/// `counts` divided by `span` robot steps, largest first (ties in key order).
+fn ranked<K: Ord>(counts: HashMap<K, i64>, span: f64) -> Vec<(K, f64)> {
+    let mut rows: Vec<(K, f64)> = counts
+        .into_iter()
+        .map(|(k, n)| (k, n as f64 / span))
+        .collect();
+    rows.sort_by(|x, y| y.1.total_cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
+    rows
+}
+
+/// Writes a row for each of `rows` (largest first) with at least `min_share` of `total`,
+/// `cells(key)` giving its cells after the count and the share, then one row for the rest.
+fn write_rows<K>(
+    t: &mut String,
+    rows: &[(K, f64)],
+    total: f64,
+    min_share: f64,
+    mut cells: impl FnMut(&K) -> String,
+    rest: &str,
+) {
+    let mut shown = 0.0;
+    for (key, n) in rows.iter().take_while(|(_, n)| n / total >= min_share) {
+        shown += n;
+        let _ = writeln!(
+            t,
+            "| {} | {:.1} % | {} |",
+            bytes(n.round() as u32),
+            100.0 * n / total,
+            cells(key)
+        );
+    }
+    let _ = writeln!(
+        t,
+        "| {} | {:.1} % | {rest} |",
+        bytes((total - shown).max(0.0).round() as u32),
+        100.0 * (total - shown) / total
+    );
+}
+
+/// Functions that take at least this share of the robot step get a row of their own.
+const FUNCTION_SHARE_SHOWN: f64 = 0.002;
+
 /// Profiles `image` on the rescue scenario and writes the table to `out`.
 pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
     let s = rescue_scenario(scenario)?;
     let (short, long) = (4u32, 14u32);
     let funcs = functions(image)?;
-    let (addr_a, addr_b) = (run(image, &s, short)?, run(image, &s, long)?);
-    let a = per_function(&addr_a, &funcs);
-    let b = per_function(&addr_b, &funcs);
+    let diff = difference(&run(image, &s, short)?, &run(image, &s, long)?);
     let span = (long - short) as f64;
-    let mut rows: Vec<(String, f64)> = b
-        .iter()
-        .map(|(name, &n)| {
-            let before = a.get(name).copied().unwrap_or(0);
-            (name.clone(), (n as f64 - before as f64) / span)
-        })
+    let rows: Vec<(String, f64)> = ranked(per_function(&diff, &funcs), span)
+        .into_iter()
         .filter(|(_, per_step)| *per_step >= 0.5)
         .collect();
-    rows.sort_by(|x, y| y.1.total_cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
     let total: f64 = rows.iter().map(|r| r.1).sum();
     let mut t = String::new();
     let _ = writeln!(
@@ -228,59 +267,38 @@ pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
     );
     let _ = writeln!(t, "| instructions per robot step | share | function |");
     let _ = writeln!(t, "|---:|---:|---|");
-    let mut shown = 0.0;
-    for (name, n) in &rows {
-        if *n / total < 0.002 {
-            break;
-        }
-        shown += n;
-        let _ = writeln!(
-            t,
-            "| {} | {:.1} % | `{}` |",
-            bytes(n.round() as u32),
-            100.0 * n / total,
-            name.replace('|', "\\|")
-        );
-    }
-    let _ = writeln!(
-        t,
-        "| {} | {:.1} % | the rest |",
-        bytes((total - shown).round() as u32),
-        100.0 * (total - shown) / total
+    let function = |name: &String| format!("`{}`", name.replace('|', "\\|"));
+    write_rows(
+        &mut t,
+        &rows,
+        total,
+        FUNCTION_SHARE_SHOWN,
+        function,
+        "the rest",
     );
     let _ = writeln!(
         t,
         "| **{}** | 100 % | **total** |",
         bytes(total.round() as u32)
     );
-    lines_table(&mut t, image, &addr_a, &addr_b, span, total)?;
+    lines_table(&mut t, image, &diff, span, total)?;
     crate::perf::write_table(&t, out)
 }
 
 /// Lines that take at least this share of the robot step get a row of their own.
 const LINE_SHARE_SHOWN: f64 = 0.005;
 
-/// Appends the table by source line to `t`: the difference of the two runs per address,
-/// attributed to lines as [`attributed_line`] says.
+/// Appends the table by source line to `t`: `diff`, the instructions per address of `span`
+/// robot steps, attributed to lines as [`attributed_line`] says.
 fn lines_table(
     t: &mut String,
     image: &Path,
-    addr_a: &HashMap<u32, u64>,
-    addr_b: &HashMap<u32, u64>,
+    diff: &HashMap<u32, i64>,
     span: f64,
     total: f64,
 ) -> Result<(), String> {
-    let diff: HashMap<u32, i64> = addr_b
-        .iter()
-        .map(|(&a, &n)| (a, n as i64 - addr_a.get(&a).copied().unwrap_or(0) as i64))
-        .filter(|&(_, d)| d != 0)
-        .collect();
     let root = format!("{}/", crate::root().display());
-    let mut rows: Vec<((String, u32), f64)> = per_line(&diff, image, &root)?
-        .into_iter()
-        .map(|(k, n)| (k, n as f64 / span))
-        .collect();
-    rows.sort_by(|x, y| y.1.total_cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
+    let rows = ranked(per_line(diff, image, &root)?, span);
     let _ = writeln!(
         t,
         "\nBy source line: each instruction counts on the innermost inlined frame in the \
@@ -291,27 +309,23 @@ fn lines_table(
     );
     let _ = writeln!(t, "| instructions per robot step | share | line | source |");
     let _ = writeln!(t, "|---:|---:|---|---|");
-    let mut shown = 0.0;
-    for ((file, line), n) in &rows {
-        if *n / total < LINE_SHARE_SHOWN {
-            break;
-        }
-        shown += n;
-        let text = source_text(&root, file, *line).unwrap_or_default();
-        let _ = writeln!(
-            t,
-            "| {} | {:.1} % | `{file}:{line}` | `{}` |",
-            bytes(n.round() as u32),
-            100.0 * n / total,
-            text.replace('|', "\\|").replace('`', "'")
-        );
-    }
-    let _ = writeln!(
-        t,
-        "| {} | {:.1} % | the rest | |",
-        bytes((total - shown).max(0.0).round() as u32),
-        100.0 * (total - shown) / total
-    );
+    // Each source file read once.
+    let mut sources: HashMap<String, Option<String>> = HashMap::new();
+    let line = |(file, line): &(String, u32)| {
+        let text = sources
+            .entry(file.clone())
+            .or_insert_with(|| std::fs::read_to_string(Path::new(&root).join(file)).ok());
+        let code = text
+            .as_deref()
+            .and_then(|text| text.lines().nth(line.checked_sub(1)? as usize))
+            .unwrap_or_default()
+            .trim();
+        format!(
+            "`{file}:{line}` | `{}`",
+            code.replace('|', "\\|").replace('`', "'")
+        )
+    };
+    write_rows(t, &rows, total, LINE_SHARE_SHOWN, line, "the rest |");
     Ok(())
 }
 
@@ -355,39 +369,47 @@ Trace 0: 0x7f0000000100 [00800400/00000100/00000110/ff020200] f
     #[test]
     fn an_inlined_product_counts_on_the_equation_that_uses_it() {
         let root = "/src/flybrain/";
-        let frame = |f: &str, l| (f.to_string(), l);
-        // Innermost first: the product's arithmetic, inlined into the Euler step, inlined
-        // into the server.
-        let frames = [
-            frame("/src/flybrain/brain-core/src/scalar.rs", 330),
-            frame("/src/flybrain/brain-core/src/neuron.rs", 189),
-            frame("/src/flybrain/firmware/src/server.rs", 40),
+        /// A file and a line.
+        type At = (&'static str, u32);
+        // Frames innermost first, and the line each instruction counts on.
+        let cases: [(&[At], Option<At>); 5] = [
+            // The product's arithmetic, inlined into the Euler step, inlined into the server.
+            (
+                &[
+                    ("/src/flybrain/brain-core/src/scalar.rs", 330),
+                    ("/src/flybrain/brain-core/src/neuron.rs", 189),
+                    ("/src/flybrain/firmware/src/server.rs", 40),
+                ],
+                Some(("brain-core/src/neuron.rs", 189)),
+            ),
+            // An out-of-line product: its own line.
+            (
+                &[("/src/flybrain/brain-core/src/scalar.rs", 161)],
+                Some(("brain-core/src/scalar.rs", 161)),
+            ),
+            // A library inlined into project code counts on the project's line.
+            (
+                &[
+                    ("/cargo/registry/src/postcard-1.1.3/src/de/mod.rs", 12),
+                    ("/src/flybrain/firmware/src/server.rs", 77),
+                ],
+                Some(("firmware/src/server.rs", 77)),
+            ),
+            // Nothing of the project: the innermost frame, as it is.
+            (
+                &[("/rustc/library/core/src/num/mod.rs", 3)],
+                Some(("/rustc/library/core/src/num/mod.rs", 3)),
+            ),
+            (&[], None),
         ];
-        assert_eq!(
-            attributed_line(&frames, root),
-            Some(("brain-core/src/neuron.rs".into(), 189))
-        );
-        // An out-of-line product: its own line.
-        let alone = [frame("/src/flybrain/brain-core/src/scalar.rs", 161)];
-        assert_eq!(
-            attributed_line(&alone, root),
-            Some(("brain-core/src/scalar.rs".into(), 161))
-        );
-        // A library inlined into project code counts on the project's line.
-        let lib = [
-            frame("/cargo/registry/src/postcard-1.1.3/src/de/mod.rs", 12),
-            frame("/src/flybrain/firmware/src/server.rs", 77),
-        ];
-        assert_eq!(
-            attributed_line(&lib, root),
-            Some(("firmware/src/server.rs".into(), 77))
-        );
-        // Nothing of the project: the innermost frame, as it is.
-        let foreign = [frame("/rustc/library/core/src/num/mod.rs", 3)];
-        assert_eq!(
-            attributed_line(&foreign, root),
-            Some(("/rustc/library/core/src/num/mod.rs".into(), 3))
-        );
-        assert_eq!(attributed_line(&[], root), None);
+        for (frames, expected) in cases {
+            let frames: Vec<(String, u32)> =
+                frames.iter().map(|&(f, l)| (f.to_string(), l)).collect();
+            assert_eq!(
+                attributed_line(&frames, root),
+                expected.map(|(f, l)| (f.to_string(), l)),
+                "{frames:?}"
+            );
+        }
     }
 }
