@@ -42,9 +42,8 @@ pub struct BsnConfig<const N: usize> {
     pub steps_per_robot_step: u32,
 }
 
-/// The values a [`BsnConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
-/// constant, so that a target without a floating-point unit builds its brain with integer
-/// operations only (`crate::brain::PreparedConfig`).
+/// The values a [`BsnConfig`] derives, computed once in `f64`
+/// (at compile time for a [`PreparedConfig`](crate::brain::PreparedConfig)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BsnDerived {
     /// The neurons'.

@@ -192,9 +192,8 @@ const RECIPROCALS: [f64; FB_OBJECTS + 1] = {
     r
 };
 
-/// The values an [`FbConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
-/// constant, so that a target without a floating-point unit builds its brain with integer
-/// operations only (`crate::brain::PreparedConfig`).
+/// The values an [`FbConfig`] derives, computed once in `f64`
+/// (at compile time for a [`PreparedConfig`](crate::brain::PreparedConfig)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FbDerived {
     /// `1 − decay`.

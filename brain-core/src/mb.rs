@@ -56,9 +56,8 @@ pub struct MbConfig {
     pub ltp_gate: LtpGate,
 }
 
-/// The values an [`MbConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
-/// constant, so that a target without a floating-point unit builds its brain with integer
-/// operations only (`crate::brain::PreparedConfig`).
+/// The values an [`MbConfig`] derives, computed once in `f64`
+/// (at compile time for a [`PreparedConfig`](crate::brain::PreparedConfig)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MbDerived {
     /// The neurons'.

@@ -98,9 +98,8 @@ pub struct NeuronParams<S: Scalar> {
     substeps: u16,
 }
 
-/// The values a [`NeuronConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
-/// constant, so that a target without a floating-point unit builds its brain with integer
-/// operations only (`crate::brain::PreparedConfig`).
+/// The values a [`NeuronConfig`] derives, computed once in `f64`
+/// (at compile time for a [`PreparedConfig`](crate::brain::PreparedConfig)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NeuronDerived {
     /// Length of one Euler step, `h / substeps`.

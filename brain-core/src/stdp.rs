@@ -73,9 +73,8 @@ pub struct StdpParams<S: Scalar> {
     decay_period: u32,
 }
 
-/// The values a [`StdpConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
-/// constant, so that a target without a floating-point unit builds its brain with integer
-/// operations only (`crate::brain::PreparedConfig`).
+/// The values a [`StdpConfig`] derives, computed once in `f64`
+/// (at compile time for a [`PreparedConfig`](crate::brain::PreparedConfig)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StdpDerived {
     /// `exp(−1/τ₊)` (0 for τ₊ ≤ 0).

@@ -38,9 +38,8 @@ pub struct SynapseParams<S: Scalar> {
     e: Coef<S>,
 }
 
-/// The values a [`SynapseConfig`] derives, computed once in `f64` — by constant evaluation where the configuration is a
-/// constant, so that a target without a floating-point unit builds its brain with integer
-/// operations only (`crate::brain::PreparedConfig`).
+/// The values a [`SynapseConfig`] derives, computed once in `f64`
+/// (at compile time for a [`PreparedConfig`](crate::brain::PreparedConfig)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SynapseDerived {
     /// `1 − 1/τ_s`.
