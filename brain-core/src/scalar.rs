@@ -170,7 +170,7 @@ impl<S: Scalar> Mul<S> for Coef<S> {
 /// bits (any parameter from 2⁻³² to 2³⁰), then reduced: trailing zero bits of the mantissa are
 /// moved into the exponent (`0.5` is `1 · 2⁻¹`, `5` is `5 · 2⁰`). The value is the same, so is
 /// every product; the reduced form lets [`FixedCoef::scale`] pick, once at construction, the
-/// cheapest of four exact ways to compute it (`Kind`).
+/// cheapest of five exact ways to compute it (`Kind`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct FixedCoef {
     mantissa: i32,
