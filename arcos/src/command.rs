@@ -66,7 +66,7 @@ pub mod cmd {
     /// Independent wheel velocities: high byte left, low byte right, each a signed multiple of
     /// the robot's VEL2 divisor.
     pub const VEL2: u8 = 32;
-    /// Bump-stall behaviour (0 off, 1 front, 2 rear, 3 both).
+    /// Bump-stall behavior (0 off, 1 front, 2 rear, 3 both).
     pub const BUMPSTALL: u8 = 44;
     /// Emergency stop, overriding deceleration.
     pub const ESTOP: u8 = 55;
