@@ -743,7 +743,7 @@ impl Robot for ArcosRobot {
             heading,
         };
         f.sonar_mm = self.sonar;
-        f.battery = Level::from_fraction(self.battery);
+        f.battery = Level::from_fraction(self.world.battery_reading());
         f.contact = self.contact;
         Ok(f)
     }

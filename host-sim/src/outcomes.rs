@@ -13,13 +13,18 @@
 //! | fb-shape | `colour_pv_low` | no hue PV ever exceeded 2 |
 //! | eb-random | `eb_tracks_truth` | final EB error ≤ 2 % of the path driven + 0.1 m |
 //! | eb-homing | `homing_started` | the BSN chose homing on the low battery |
-//! | eb-homing | `home_reached` | homing was chosen, and the robot stopped at home (EB) within 1 m of the true home |
+//! | eb-homing | `home_reached` | homing was chosen, and the robot stopped at home (EB) within 1 m of the true home; a robot that an empty battery leaves standing on the way does not (the episode ends there) |
 //! | bsn | `single_winner` | from robot step 5 on, one behavior is selected throughout |
 //! | bsn | `winner_correct` | it is the behavior of the largest drive |
 //! | rescue | `targets_found` | every target is in the EB's long-term memory |
 //! | rescue | `targets_reported_within_1m` | every reported position is within 1 m of the target |
 //! | rescue | `odor1_escape_learned` | as for mb |
 //! | rescue | `home_reached` | as for eb-homing |
+//!
+//! Among the metrics: `final_battery` is the charge at the end, `battery_at_homing` what the
+//! battery sensor read when homing was chosen (it reads the charge above the scenario's
+//! `battery_reserve`), `stranded_at_step` (only if it happened) the robot step at which an
+//! empty battery left the robot standing away from home.
 
 use std::collections::BTreeMap;
 
@@ -88,7 +93,11 @@ pub fn judge<S: Scalar, const N: usize>(
     let rested_at_home = steps
         .last()
         .is_some_and(|r| r.behavior == "Rest" && r.reason == "Eb");
-    let homing_from = steps.iter().position(|r| r.behavior == "Homing");
+    // Homing chosen: a homing command, or the rest homing gives at home (the only source of a
+    // rest for the EB's reason), if the battery runs low there.
+    let homing_from = steps
+        .iter()
+        .position(|r| r.behavior == "Homing" || (r.behavior == "Rest" && r.reason == "Eb"));
     // Homing was chosen, and the robot stopped at home (EB) within 1 m of the true home.
     let home_reached =
         homing_from.is_some() && rested_at_home && home_distance <= home_radius_mm + 500.0;

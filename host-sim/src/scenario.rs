@@ -151,6 +151,11 @@ pub struct Robot {
     pub battery_per_m: f64,
     /// Battery used per robot step.
     pub battery_per_step: f64,
+    /// Charge the battery sensor holds back (fraction, default 0): it reads
+    /// `(charge − reserve) / (1 − reserve)`, so it reads 0 while the motors still have the
+    /// reserve to run on; they stop when the charge itself is 0 (docs/decisions/0005).
+    #[serde(default)]
+    pub battery_reserve: f64,
     /// Physics tick, ms.
     pub tick_ms: f64,
 }
@@ -163,6 +168,7 @@ impl Default for Robot {
             battery_start: 1.0,
             battery_per_m: 0.0,
             battery_per_step: 0.0,
+            battery_reserve: 0.0,
             tick_ms: 10.0,
         }
     }
@@ -463,6 +469,13 @@ impl Scenario {
         fraction("robot.battery_start", r.battery_start)?;
         non_negative("robot.battery_per_m", r.battery_per_m)?;
         non_negative("robot.battery_per_step", r.battery_per_step)?;
+        fraction("robot.battery_reserve", r.battery_reserve)?;
+        if r.battery_reserve >= 1.0 {
+            return Err(format!(
+                "field `robot.battery_reserve`: {} leaves the battery sensor no range (below 1)",
+                r.battery_reserve
+            ));
+        }
         if !(0.1..=100.0).contains(&r.tick_ms) {
             return Err(format!(
                 "field `robot.tick_ms`: must be 0.1 to 100 ms, not {}",

@@ -413,7 +413,7 @@ fn run_with<S: Scalar, const N: usize>(
     };
     let mut steps = Vec::new();
     let mut at_home_steps = 0;
-    let mut homing_seen = false;
+    let mut stranded_at = None;
     for step in 1..=s.robot_steps {
         let frame = robot.sense(step)?;
         let pose = robot.world().pose();
@@ -476,8 +476,16 @@ fn run_with<S: Scalar, const N: usize>(
             bsn_spikes: t.bsn_spikes.to_vec(),
             digest: t.digest,
         });
-        homing_seen |= cmd.behavior == Behavior::Homing;
-        if cmd.behavior == Behavior::Rest && cmd.reason == Reason::Eb && homing_seen {
+        // At home: the rest homing gives there (the only rest for the EB's reason).
+        let at_home = cmd.behavior == Behavior::Rest && cmd.reason == Reason::Eb;
+        // Stranded: the battery is empty and the motors did not move the robot the brain
+        // wanted to move. Nothing will change any more: the mission is over.
+        let wants_to_move = cmd.forward_mm != 0 || cmd.turn != 0;
+        if robot.world().battery_empty() && wants_to_move && exec.driven_mm == 0.0 {
+            stranded_at = Some(step);
+            break;
+        }
+        if at_home {
             at_home_steps += 1;
             // Home, and the report given: the mission is over.
             if at_home_steps >= 2 {
@@ -538,6 +546,10 @@ fn run_with<S: Scalar, const N: usize>(
         );
     }
     metrics.extend(robot.metrics());
+    if let Some(step) = stranded_at {
+        // The robot step at which the empty battery left the robot standing.
+        metrics.insert("stranded_at_step".into(), f64::from(step));
+    }
     let summary = Summary {
         scenario: s.experiment.name().into(),
         seed: opts.seed,

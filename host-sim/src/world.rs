@@ -226,6 +226,7 @@ pub struct World {
     battery: f64,
     battery_per_mm: f64,
     battery_per_step: f64,
+    battery_reserve: f64,
     tick: f64,
     sensors: crate::scenario::Sensors,
     contact: u8,
@@ -323,6 +324,7 @@ impl World {
             battery: s.robot.battery_start,
             battery_per_mm: s.robot.battery_per_m / 1000.0,
             battery_per_step: s.robot.battery_per_step,
+            battery_reserve: s.robot.battery_reserve,
             tick: s.robot.tick_ms / 1000.0,
             sensors: s.sensors.clone(),
             contact: 0,
@@ -350,6 +352,19 @@ impl World {
     /// The battery level.
     pub fn battery(&self) -> f64 {
         self.battery
+    }
+
+    /// What the battery sensor reads: the charge above the reserve, as a fraction of the
+    /// charge above it (0 at and below the reserve).
+    pub fn battery_reading(&self) -> f64 {
+        ((self.battery - self.battery_reserve) / (1.0 - self.battery_reserve)).clamp(0.0, 1.0)
+    }
+
+    /// Whether the battery is empty. Then the motors have no power: [`World::execute`] and
+    /// [`World::step_drive`] move nothing, and an episode ends once the robot is stranded away
+    /// from home (docs/decisions/0005-simulator.md).
+    pub fn battery_empty(&self) -> bool {
+        self.battery <= 0.0
     }
 
     /// The odometry pose (odometry frame: the start pose is the origin, x along its
@@ -460,6 +475,8 @@ impl World {
     }
 
     /// Carries out a motor command: turn in place, then drive, within the P3-AT's limits.
+    /// With an empty battery the motors have no power: nothing moves (see
+    /// [`World::battery_empty`]).
     pub fn execute(&mut self, cmd: &MotorCommand) -> Executed {
         self.contact = 0;
         let mut out = Executed {
@@ -467,6 +484,9 @@ impl World {
             driven_mm: 0.0,
             seconds: 0.0,
         };
+        if self.battery_empty() {
+            return out;
+        }
         let dt = self.tick;
         // Turn: trapezoidal profile, stopping on the target angle.
         let target = cmd.turn as f64 / 65536.0 * core::f64::consts::TAU;
@@ -563,6 +583,11 @@ impl World {
     /// one a Pioneer's controller steers by), not by an angle of the true pose.
     pub fn step_drive(&mut self, d: &mut Drive) -> bool {
         let dt = self.tick;
+        if self.battery_empty() {
+            d.v = 0.0;
+            d.w = 0.0;
+            return true;
+        }
         // Translation.
         match &mut d.trans {
             Trans::Velocity(target) => {
@@ -694,7 +719,7 @@ impl World {
     /// What the robot senses now.
     pub fn sense(&mut self, seq: u32) -> SensorFrame {
         let mut f = self.sense_virtual(self.pose, seq);
-        f.battery = Level::from_fraction(self.battery);
+        f.battery = Level::from_fraction(self.battery_reading());
         f.contact = self.contact;
         f.sonar_mm = self.sonar();
         f.odometry = odometry_reading(self.odom);

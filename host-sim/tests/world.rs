@@ -112,6 +112,33 @@ fn sonar_ranges_match_the_geometry() {
 }
 
 #[test]
+fn the_battery_sensor_reads_above_the_reserve_and_an_empty_battery_moves_nothing() {
+    let mut w = world(
+        "\n[robot]\nodometry = \"none\"\nodometry_error = 0.0\nbattery_start = 1.0\n\
+         battery_per_m = 0.0\nbattery_per_step = 0.0\nbattery_reserve = 0.3\ntick_ms = 10.0\n",
+        OdometryMode::None,
+    );
+    // (charge − reserve) / (1 − reserve), 0 at and below the reserve.
+    for (charge, reading) in [(1.0, 1.0), (0.65, 0.5), (0.3, 0.0), (0.1, 0.0)] {
+        w.set_battery(charge);
+        assert!((w.battery_reading() - reading).abs() < 1e-12, "{charge}");
+        assert!(
+            (w.sense(1).battery.fraction() - reading).abs() < 1e-4,
+            "{charge}"
+        );
+    }
+    // On the reserve the robot still drives; with no charge at all it stands.
+    w.set_battery(0.1);
+    assert!(w.execute(&cmd(0.0, 500)).driven_mm > 499.0);
+    w.set_battery(0.0);
+    let before = w.pose();
+    let out = w.execute(&cmd(90.0, 1000));
+    assert_eq!((out.driven_mm, out.collided), (0.0, false));
+    assert_eq!(w.pose(), before);
+    assert!(w.battery_empty());
+}
+
+#[test]
 fn a_collision_stops_the_robot_and_sets_the_stall_bits() {
     let mut w = world(
         "\n[[arena.boxes]]\nx_m = 6.0\ny_m = 4.0\nwidth_m = 1.0\nheight_m = 2.0\n",
@@ -306,6 +333,13 @@ fn scenario_errors_name_the_field_and_the_file() {
             "brain.targets[0]",
         ),
         (ARENA.replace("\"eb-random\"", "\"eb-walk\""), "eb-walk"),
+        (
+            format!(
+                "{ARENA}\n[robot]\nodometry = \"none\"\nodometry_error = 0.0\nbattery_start = 1.0\n\
+                 battery_per_m = 0.0\nbattery_per_step = 0.0\nbattery_reserve = 1.0\ntick_ms = 10.0\n"
+            ),
+            "robot.battery_reserve",
+        ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
         let path = dir.join(format!("case{i}.toml"));

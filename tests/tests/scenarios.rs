@@ -101,9 +101,56 @@ fn rescue_learns_odor1_finds_targets_and_goes_home() {
     let h = outcomes("rescue");
     at_least(&h, "odor1_escape_learned", 5);
     at_least(&h, "home_reached", 5);
-    // Below its target (README): both targets found in about half of the episodes.
+    // Below its target (README): both targets found in about three episodes of four.
     at_least(&h, "targets_found", 2);
     at_least(&h, "targets_reported_within_1m", 2);
+}
+
+/// The motors stop when the charge is 0. Without the reserve the eb-homing robot sets out
+/// for home with almost no charge left: it is stranded on the way, the episode ends there and
+/// `home_reached` fails; with the scenario's reserve it gets home.
+#[test]
+fn an_empty_battery_strands_the_robot_and_home_is_not_reached() {
+    let mut s = scenario("eb-homing");
+    assert!(s.robot.battery_reserve > 0.0);
+    let opts = |seed| RunOptions {
+        seed,
+        arith: Arith::Fixed,
+        neurons: false,
+    };
+    for seed in SEEDS {
+        let ep = run(&s, opts(seed));
+        assert!(
+            !ep.summary.metrics.contains_key("stranded_at_step"),
+            "seed {seed}"
+        );
+    }
+    s.robot.battery_reserve = 0.0;
+    let mut stranded = 0;
+    for seed in SEEDS {
+        let ep = run(&s, opts(seed));
+        let Some(&at) = ep.summary.metrics.get("stranded_at_step") else {
+            continue;
+        };
+        stranded += 1;
+        assert!(!ep.summary.outcomes["home_reached"], "seed {seed}");
+        assert_eq!(
+            at as u32, ep.summary.robot_steps,
+            "the episode ends where it is stranded"
+        );
+        assert!(ep.summary.robot_steps < s.robot_steps);
+        assert_eq!(ep.summary.metrics["final_battery"], 0.0);
+        let last = ep.recording.steps.last().unwrap();
+        assert_eq!(
+            (last.battery, last.forward_mm != 0 || last.turn_deg != 0.0),
+            (0.0, true)
+        );
+    }
+    assert!(
+        stranded >= 2,
+        "stranded on {stranded} of {} seeds",
+        SEEDS.len()
+    );
 }
 
 #[test]
