@@ -109,6 +109,15 @@ pub struct BoxObstacle {
     pub height_m: f64,
 }
 
+impl BoxObstacle {
+    /// Distance from (x, y) m to the box, m (0 on or inside it).
+    pub fn distance_m(&self, x: f64, y: f64) -> f64 {
+        let dx = (self.x_m - x).max(x - (self.x_m + self.width_m)).max(0.0);
+        let dy = (self.y_m - y).max(y - (self.y_m + self.height_m)).max(0.0);
+        dx.hypot(dy)
+    }
+}
+
 /// Home: where the robot starts and where it returns.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -458,6 +467,19 @@ impl Scenario {
             )?;
         }
         inside("home", self.home.x_m, self.home.y_m)?;
+        // The robot starts at home: its body must clear every box (its bounding circle, the
+        // half-diagonal of the P3-AT's footprint).
+        let body_radius_m =
+            (crate::world::BODY_LENGTH_MM.hypot(crate::world::BODY_WIDTH_MM) / 2.0) / 1000.0;
+        for (i, b) in a.boxes.iter().enumerate() {
+            if b.distance_m(self.home.x_m, self.home.y_m) < body_radius_m {
+                return Err(format!(
+                    "field `home`: the robot's body ({body_radius_m:.2} m round its centre) at \
+                     ({}, {}) m overlaps `arena.boxes[{i}]`",
+                    self.home.x_m, self.home.y_m
+                ));
+            }
+        }
         let r = &self.robot;
         non_negative("robot.odometry_error", r.odometry_error)?;
         if r.odometry_error > 0.5 {
@@ -510,6 +532,19 @@ impl Scenario {
                 return Err(format!("field `{}`: the name is used twice", f("name")));
             }
             inside(&f("x_m/y_m"), o.x_m, o.y_m)?;
+            if let Some(j) = a
+                .boxes
+                .iter()
+                .position(|b| b.distance_m(o.x_m, o.y_m) == 0.0)
+            {
+                return Err(format!(
+                    "field `{}`: ({}, {}) m lies inside `arena.boxes[{j}]`, where the robot \
+                     can neither see nor reach it",
+                    f("x_m/y_m"),
+                    o.x_m,
+                    o.y_m
+                ));
+            }
             positive(&f("radius_m"), o.radius_m)?;
             non_negative(&f("odor_range_m"), o.odor_range_m)?;
             non_negative(&f("effect_radius_m"), o.effect_radius_m)?;

@@ -340,6 +340,19 @@ fn scenario_errors_name_the_field_and_the_file() {
             ),
             "robot.battery_reserve",
         ),
+        (
+            format!(
+                "{ARENA}\n[[arena.boxes]]\nx_m = 4.8\ny_m = 5.3\nwidth_m = 1.0\nheight_m = 1.0\n"
+            ),
+            "overlaps `arena.boxes[0]`",
+        ),
+        (
+            format!(
+                "{ARENA}\n[[arena.boxes]]\nx_m = 1.0\ny_m = 1.0\nwidth_m = 2.0\nheight_m = 2.0\n\
+                 [[objects]]\nname = \"hidden\"\nx_m = 2.0\ny_m = 2.0\n"
+            ),
+            "lies inside `arena.boxes[0]`",
+        ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
         let path = dir.join(format!("case{i}.toml"));
