@@ -54,6 +54,16 @@ pub enum LinkError {
     /// The firmware image is missing.
     #[error("no firmware image at {0} (build it: cargo xtask firmware)")]
     NoImage(PathBuf),
+    /// The file given as the firmware image is not an ARM ELF executable.
+    #[error(
+        "{path} is not a firmware image: {why} (the images `cargo xtask firmware` builds are under firmware/target/)"
+    )]
+    NotAnImage {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        why: &'static str,
+    },
     /// The core's line could not be opened.
     #[error("cannot open the link to the core at {place}: {message}")]
     Connect {
@@ -73,7 +83,8 @@ pub enum LinkError {
     Unexpected(String),
     /// No answer after every attempt.
     #[error(
-        "the core at {place} did not answer {what} ({attempts} attempts, {timeout:?} each): is it running the flybrain firmware, on this port, at this baud rate?"
+        "the core at {place} did not answer {what} ({attempts} attempts, {timeout:?} each): {}",
+        silent_hint(place)
     )]
     Silent {
         /// Where the core is.
@@ -91,6 +102,18 @@ pub enum LinkError {
     /// The option `--link` is malformed.
     #[error("{0}")]
     Spec(String),
+}
+
+/// What to check when the core at `place` stays silent: for a QEMU link the image (a QEMU
+/// whose guest is not the flybrain firmware, or not the one for its machine, runs on and
+/// answers nothing), for a port or socket the line.
+fn silent_hint(place: &str) -> &'static str {
+    if place.starts_with("qemu") {
+        "is the image the flybrain firmware built for this machine (`qemu:` the LM3S6965 image, \
+         `qemu-stm32f405:` the STM32F405 one)?"
+    } else {
+        "is it running the flybrain firmware, on this port, at this baud rate?"
+    }
 }
 
 /// A brain behind a link: one robot step at a time, then the target report.

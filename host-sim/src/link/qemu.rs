@@ -73,6 +73,32 @@ impl QemuMachine {
     }
 }
 
+/// Checks that `image` starts as a 32-bit little-endian ARM ELF file does (its identification
+/// bytes and `e_machine`): QEMU runs anything it is given as a kernel, and a file that is not
+/// a firmware image leaves it spinning and the link waiting for a handshake that never comes.
+fn check_arm_elf(image: &Path) -> Result<(), LinkError> {
+    /// `e_machine` of ARM (the ELF specification's `EM_ARM`).
+    const EM_ARM: u16 = 40;
+    let mut head = [0u8; 20];
+    let not = |why| LinkError::NotAnImage {
+        path: image.to_path_buf(),
+        why,
+    };
+    let mut file = std::fs::File::open(image)?;
+    std::io::Read::read_exact(&mut file, &mut head).map_err(|_| not("it is too short"))?;
+    if head[..4] != *b"\x7fELF" {
+        return Err(not("it is not an ELF file"));
+    }
+    // EI_CLASS 1: 32-bit; EI_DATA 1: little-endian.
+    if head[4] != 1 || head[5] != 1 {
+        return Err(not("it is not a 32-bit little-endian ELF file"));
+    }
+    if u16::from_le_bytes([head[18], head[19]]) != EM_ARM {
+        return Err(not("it is an ELF file for another processor than ARM"));
+    }
+    Ok(())
+}
+
 /// How long QEMU may take to open its UART socket.
 const BOOT_TIMEOUT: Duration = Duration::from_secs(10);
 
@@ -171,6 +197,7 @@ impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
         if !image.is_file() {
             return Err(LinkError::NoImage(image.to_path_buf()));
         }
+        check_arm_elf(image)?;
         let stdout = match firmware_log {
             Some(path) => Stdio::from(std::fs::File::create(path)?),
             None => Stdio::null(),
@@ -268,5 +295,38 @@ impl<T: std::io::Read + std::io::Write + Send> Link for QemuLink<T> {
 
     fn stats(&self) -> LinkStats {
         self.link.stats()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_an_arm_elf_file_passes_as_a_firmware_image() {
+        let dir = std::env::temp_dir().join(format!("flybrain-elf-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = dir.join("text");
+        std::fs::write(&text, "root:x:0:0:root:/root:/bin/bash\n").unwrap();
+        let short = dir.join("short");
+        std::fs::write(&short, b"\x7fELF").unwrap();
+        let mut arm = b"\x7fELF\x01\x01\x01".to_vec();
+        arm.resize(18, 0);
+        arm.extend_from_slice(&40u16.to_le_bytes());
+        let arm_path = dir.join("arm");
+        std::fs::write(&arm_path, &arm).unwrap();
+        let why = |p: &Path| match check_arm_elf(p) {
+            Err(LinkError::NotAnImage { why, .. }) => why,
+            other => panic!("{p:?}: {other:?}"),
+        };
+        assert_eq!(why(&text), "it is not an ELF file");
+        assert_eq!(why(&short), "it is too short");
+        // This test program: an ELF file for the host (64-bit x86-64 here), not for ARM.
+        let host = std::env::current_exe().unwrap();
+        assert!(why(&host).contains("ELF file"), "{}", why(&host));
+        assert!(check_arm_elf(&arm_path).is_ok());
+        let err = check_arm_elf(&text).unwrap_err().to_string();
+        assert!(err.contains(&text.display().to_string()) && err.contains("not a firmware image"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
