@@ -90,6 +90,8 @@ pub const WAIT_FOR_TURN: Duration = Duration::from_secs(1);
 pub const MAX_WAITING: usize = 4;
 /// Faults logged per session; later ones are only counted.
 pub const LOGGED_FAULTS: u32 = 20;
+/// How long a session whose write failed still reads what the client sent before it hung up.
+pub const LAST_WORDS: Duration = Duration::from_millis(100);
 /// Commands ARCOS knows that the server accepts and ignores (sonar polling order, sounds,
 /// bump-stall: there are no bumpers).
 const IGNORED: [u8; 3] = [cmd::POLLING, cmd::SAY, cmd::BUMPSTALL];
@@ -132,6 +134,19 @@ pub enum SessionEnd {
     Io(String),
     /// The server was stopped.
     Stopped,
+}
+
+impl std::fmt::Display for SessionEnd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SessionEnd::Close => write!(f, "the client sent CLOSE"),
+            SessionEnd::Disconnected => write!(f, "the client closed the connection"),
+            SessionEnd::HandshakeTimeout => write!(f, "no handshake in time"),
+            SessionEnd::Silent => write!(f, "the client was silent"),
+            SessionEnd::Io(e) => write!(f, "connection failed: {e}"),
+            SessionEnd::Stopped => write!(f, "the server was stopped"),
+        }
+    }
 }
 
 /// What one session saw and did.
@@ -277,7 +292,7 @@ impl ArcosServer {
                     log(
                         &report.peer,
                         &format!(
-                            "session ended ({:?}): {} SIPs, {} commands, {:.1} s simulated; bad input: {} garbage bytes, {} bad checksums, {} oversize and {} short counts, {} unknown commands, {} bad arguments, {} out of place; {} watchdog stops",
+                            "session ended ({}): {} SIPs, {} commands, {:.1} s simulated; bad input: {} garbage bytes, {} bad checksums, {} oversize and {} short counts, {} unknown commands, {} bad arguments, {} out of place; {} watchdog stops",
                             report.end,
                             report.sips,
                             report.commands,
@@ -526,7 +541,7 @@ impl<'a> Session<'a> {
                     let cycle = (now / SIP_CYCLE_S).floor() as u64;
                     self.report.sips_skipped += cycle.saturating_sub(self.next_sip);
                     if let Err(e) = self.send_sip() {
-                        return SessionEnd::Io(e.to_string());
+                        return self.end_after_write_error(input, &e);
                     }
                     self.next_sip = cycle + 1;
                 }
@@ -551,6 +566,25 @@ impl<'a> Session<'a> {
                 Err(RecvTimeoutError::Disconnected) => pending = Some(Input::End(None)),
                 Err(RecvTimeoutError::Timeout) => {}
             }
+        }
+    }
+
+    /// How the session ended when a write failed: a client that sends CLOSE and hangs up at
+    /// once makes the next SIP fail before its CLOSE is read, so what it sent is read first
+    /// (for up to [`LAST_WORDS`]); a write to a closed connection is the client's disconnection.
+    fn end_after_write_error(&mut self, input: &Receiver<Input>, e: &io::Error) -> SessionEnd {
+        let deadline = Instant::now() + LAST_WORDS;
+        while let Ok(i) = input.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
+            if let Some(end) = self.input(i) {
+                return end;
+            }
+        }
+        match e.kind() {
+            io::ErrorKind::BrokenPipe | io::ErrorKind::ConnectionReset => {
+                self.log("the client closed the connection");
+                SessionEnd::Disconnected
+            }
+            _ => SessionEnd::Io(e.to_string()),
         }
     }
 
@@ -889,5 +923,68 @@ impl<'a> Session<'a> {
         let frame = encode(&mut self.out)
             .map_err(|e| io::Error::other(format!("cannot encode a packet: {e:?}")))?;
         self.stream.write_all(frame)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(c: Command) -> Vec<u8> {
+        let mut out = [0; MAX_FRAME_LEN];
+        c.encode(&mut out).unwrap().to_vec()
+    }
+
+    /// The write of a SIP fails because the client sent CLOSE and hung up before the session
+    /// read it: the session reads what came first and ends with CLOSE; with nothing sent, a
+    /// broken pipe is the client's disconnection, and another error stays one.
+    #[test]
+    fn a_failed_write_reads_what_the_client_sent_before_it_hung_up() {
+        let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+        let _client = TcpStream::connect(listener.local_addr().unwrap()).unwrap();
+        let (stream, peer) = listener.accept().unwrap();
+        let scenario = Scenario::parse(
+            "experiment = \"eb-random\"\nreproduces = \"test\"\nrobot_steps = 10\n\
+             [arena]\nwidth_m = 10.0\nheight_m = 10.0\n[home]\nx_m = 5.0\ny_m = 5.0\nheading_deg = 0.0\n",
+        )
+        .unwrap();
+        let stop = AtomicBool::new(false);
+        let mut waiting = VecDeque::new();
+        let mut s = Session::new(
+            stream,
+            &listener,
+            &mut waiting,
+            World::new(&scenario, 1),
+            1.0,
+            &stop,
+            peer.to_string(),
+        );
+        let (tx, rx) = mpsc::channel();
+        let mut bytes = Vec::new();
+        for c in [
+            Command::Sync0,
+            Command::Sync1,
+            Command::Sync2,
+            Command::Open,
+        ] {
+            bytes.extend(frame(c));
+        }
+        tx.send(Input::Bytes(Instant::now(), bytes)).unwrap();
+        tx.send(Input::Bytes(Instant::now(), frame(Command::Close)))
+            .unwrap();
+        let broken = io::Error::from(io::ErrorKind::BrokenPipe);
+        assert_eq!(s.end_after_write_error(&rx, &broken), SessionEnd::Close);
+        assert!(s.report.handshake && s.report.opened);
+        let (_tx, silent) = mpsc::channel();
+        assert_eq!(
+            s.end_after_write_error(&silent, &broken),
+            SessionEnd::Disconnected
+        );
+        let other = io::Error::other("disk on fire");
+        assert_eq!(
+            s.end_after_write_error(&silent, &other),
+            SessionEnd::Io("disk on fire".into())
+        );
+        assert_eq!(SessionEnd::Close.to_string(), "the client sent CLOSE");
     }
 }
