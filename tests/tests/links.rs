@@ -205,6 +205,19 @@ fn a_missing_serial_port_is_named() {
         .expect("no such port");
     let msg = e.to_string();
     assert!(msg.contains("serial:/dev/flybrain-no-such-port"), "{msg}");
+    assert!(
+        msg.contains("no such port (is the board plugged in?"),
+        "{msg}"
+    );
+    // A file that is not a serial port says which device was meant.
+    let e = open_serial("/dev/null", 115_200, Preset::Rescue, 1)
+        .err()
+        .expect("not a serial port");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("is /dev/null the serial port of the board?"),
+        "{msg}"
+    );
 }
 
 /// A fake core on a TCP port that answers each `Hello` with `answer` (or never, with

@@ -673,7 +673,8 @@ pub fn open_serial_port(
         .timeout(POLL)
         .open()
         .map_err(|e| match e.kind() {
-            serialport::ErrorKind::NoDevice => {
+            serialport::ErrorKind::NoDevice
+            | serialport::ErrorKind::Io(std::io::ErrorKind::NotFound) => {
                 format!("{e}: no such port (is {device} plugged in? see ls /dev/tty*)")
             }
             serialport::ErrorKind::Io(std::io::ErrorKind::PermissionDenied) => {
@@ -682,7 +683,7 @@ pub fn open_serial_port(
             serialport::ErrorKind::Io(std::io::ErrorKind::ResourceBusy) => {
                 format!("{e}: the port is busy (another program has it open)")
             }
-            _ => e.to_string(),
+            _ => format!("{e} (is {path} the serial port of {device}? see ls /dev/tty*)"),
         })
 }
 
