@@ -1122,6 +1122,9 @@ impl MapLayout {
 }
 
 /// How often the trajectory carries its step number.
+/// The last step's label, closer than this to the first step's, is drawn on the other side, mm.
+const LABEL_CLASH_MM: f64 = 1000.0;
+
 fn label_every(n: usize) -> usize {
     match n {
         0..=30 => 1,
@@ -1422,14 +1425,28 @@ fn draw_trajectory<DB: DrawingBackend>(root: &Area<DB>, rec: &Recording) -> DRes
     // Home marker on the path, then the labels on top of everything drawn so far.
     draw_home_marker(root, chart.backend_coord(&(hx, hy)), 9)?;
     let last = rec.steps.len().saturating_sub(1);
+    let first_at = rec.steps.first().map(|s| (s.true_x_mm, s.true_y_mm));
     for (i, s) in rec.steps.iter().enumerate() {
         if i == 0 || i == last || (s.step as usize) % every == 0 {
+            // The last step's label, near the first one (a mission back at home), goes to
+            // the upper left of its point, the first one's to the upper right, so that the two
+            // do not print over each other (nor over "Home", below the marker).
+            let near_first = i == last
+                && i > 0
+                && first_at.is_some_and(|(x, y)| {
+                    (s.true_x_mm - x).hypot(s.true_y_mm - y) < LABEL_CLASH_MM
+                });
+            let (offset, h) = if near_first {
+                ((-6, -5), HPos::Right)
+            } else {
+                ((6, -5), HPos::Left)
+            };
             halo_label(
                 &mut chart,
                 (m(s.true_x_mm), m(s.true_y_mm)),
                 &s.step.to_string(),
-                (6, -5),
-                anchored(bold(13).color(&C_HOME), HPos::Left, VPos::Bottom),
+                offset,
+                anchored(bold(13).color(&C_HOME), h, VPos::Bottom),
             )?;
         }
     }
