@@ -23,6 +23,7 @@ use brain_core::{Brain, BrainConfig, Bsn, Fixed, MushroomBody, Observer, Scalar}
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::batch::{SeedRangeError, seed_count};
 use crate::output::OutputError;
 use crate::scenario::{Experiment, Scenario};
 use crate::sim::{Arith, RunOptions, brain_config_2, bsn_config, run};
@@ -372,13 +373,20 @@ impl Comparison {
     }
 }
 
-/// Runs comparison `c` on seeds `first..=last` of `s`, in parallel.
-pub fn compare_seeds(s: &Scenario, first: u64, last: u64, c: Comparison) -> Vec<SeedAccuracy> {
-    (first..=last)
+/// Runs comparison `c` on seeds `first..=last` of `s`, in parallel (at most
+/// [`MAX_SEEDS`](crate::batch::MAX_SEEDS) seeds).
+pub fn compare_seeds(
+    s: &Scenario,
+    first: u64,
+    last: u64,
+    c: Comparison,
+) -> Result<Vec<SeedAccuracy>, SeedRangeError> {
+    seed_count(first, last)?;
+    Ok((first..=last)
         .collect::<Vec<_>>()
         .par_iter()
         .map(|&seed| c.run(s, seed))
-        .collect()
+        .collect())
 }
 
 /// The Markdown table of `rows` (one line per scenario).
@@ -427,7 +435,7 @@ pub fn write_accuracy(
         path: p.to_path_buf(),
         message: e.to_string(),
     };
-    std::fs::create_dir_all(dir).map_err(|e| fail(dir, &e))?;
+    crate::output::create_output_dir(dir)?;
     let csv_path = dir.join("accuracy.csv");
     let write_csv = || -> Result<(), Box<dyn std::error::Error>> {
         let mut w = csv::Writer::from_path(&csv_path)?;

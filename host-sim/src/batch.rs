@@ -15,6 +15,50 @@ use crate::scenario::Scenario;
 use crate::link::{LinkError, LinkSpec};
 use crate::sim::{Arith, RunOptions, Summary, run, run_on_link};
 
+/// The most seeds one command runs (`batch`, `table`, `accuracy`): a million episodes is
+/// hours of work on every core, and more is almost surely a typo; the per-seed results are
+/// held in memory until they are written.
+pub const MAX_SEEDS: u64 = 1_000_000;
+
+/// Why a seed range `first..=last` is not one to run.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SeedRangeError {
+    /// The last seed comes before the first.
+    #[error("the last seed {last} comes before the first {first}")]
+    Reversed {
+        /// First seed.
+        first: u64,
+        /// Last seed.
+        last: u64,
+    },
+    /// More than [`MAX_SEEDS`] seeds.
+    #[error(
+        "{first}..{last} is {count} seeds, more than the {max} a command runs at once (split the range)",
+        max = MAX_SEEDS
+    )]
+    TooMany {
+        /// First seed.
+        first: u64,
+        /// Last seed.
+        last: u64,
+        /// Seeds in the range (it can exceed `u64`: `0..u64::MAX`).
+        count: u128,
+    },
+}
+
+/// The number of seeds in `first..=last`, at most [`MAX_SEEDS`].
+pub fn seed_count(first: u64, last: u64) -> Result<u64, SeedRangeError> {
+    if last < first {
+        return Err(SeedRangeError::Reversed { first, last });
+    }
+    let count = u128::from(last - first) + 1;
+    if count > u128::from(MAX_SEEDS) {
+        return Err(SeedRangeError::TooMany { first, last, count });
+    }
+    // At most MAX_SEEDS: fits.
+    Ok(count as u64)
+}
+
 /// The success rate of one outcome.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Rate {
@@ -64,7 +108,8 @@ pub struct BatchReport {
 /// Runs seeds `first..=last` on `jobs` threads (0 = all cores), with a progress bar on
 /// stderr when `progress`. With a `link` other than in-process, every episode runs its brain
 /// behind it, checked by an in-process twin (fixed point only): one QEMU per worker at a
-/// time, or, for a single device (`tcp:`, `serial:`), one episode after the other.
+/// time, or, for a single device (`tcp:`, `serial:`), one episode after the other. At most
+/// [`MAX_SEEDS`] seeds.
 pub fn run_batch(
     s: &Scenario,
     first: u64,
@@ -79,6 +124,7 @@ pub fn run_batch(
             "the firmware computes in fixed point: use --arith fixed with --link".into(),
         ));
     }
+    seed_count(first, last).map_err(|e| LinkError::Spec(e.to_string()))?;
     let jobs = if link.parallel() { jobs } else { 1 };
     let seeds: Vec<u64> = (first..=last).collect();
     let bar = if progress {
@@ -181,7 +227,7 @@ pub fn write_batch(
         path: p.to_path_buf(),
         message: e.to_string(),
     };
-    std::fs::create_dir_all(dir).map_err(|e| fail(dir, &e))?;
+    crate::output::create_output_dir(dir)?;
     let csv_path = dir.join("batch.csv");
     let outcome_names: Vec<String> = report.outcomes.keys().cloned().collect();
     let metric_names: Vec<String> = report.metric_means.keys().cloned().collect();
@@ -230,5 +276,44 @@ mod tests {
         let (lo, hi) = wilson(100, 100);
         assert!((lo - 0.9630).abs() < 5e-4 && hi == 1.0);
         assert_eq!(wilson(0, 0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn seed_ranges_are_counted_and_bounded() {
+        assert_eq!(seed_count(1, 100), Ok(100));
+        assert_eq!(seed_count(5, 5), Ok(1));
+        assert_eq!(seed_count(1, MAX_SEEDS), Ok(MAX_SEEDS));
+        assert_eq!(
+            seed_count(3, 2),
+            Err(SeedRangeError::Reversed { first: 3, last: 2 })
+        );
+        let e = seed_count(0, u64::MAX).unwrap_err();
+        assert_eq!(
+            e,
+            SeedRangeError::TooMany {
+                first: 0,
+                last: u64::MAX,
+                count: u128::from(u64::MAX) + 1
+            }
+        );
+        assert!(e.to_string().contains("1000000"), "{e}");
+        assert!(seed_count(1, MAX_SEEDS + 1).is_err());
+    }
+
+    #[test]
+    fn a_batch_over_too_many_seeds_fails_before_running() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/bsn.toml");
+        let s = Scenario::load(&path).unwrap();
+        let e = run_batch(
+            &s,
+            1,
+            u64::MAX,
+            Arith::Fixed,
+            1,
+            false,
+            &LinkSpec::InProcess,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("more than the"), "{e}");
     }
 }

@@ -14,9 +14,10 @@ macro_rules! say {
     }};
 }
 use host_sim::arcos_client::{ArcosOptions, ArcosRobot, RobotSpec};
-use host_sim::batch::{run_batch, write_batch};
-use host_sim::link::LinkSpec;
-use host_sim::output::write_run;
+use host_sim::batch::{MAX_SEEDS, run_batch, write_batch};
+use host_sim::link::{LinkError, LinkSpec};
+use host_sim::neuron_trace::{MAX_H, MAX_STEPS};
+use host_sim::output::{OutputError, create_output_dir, stale_outputs, write_run};
 use host_sim::scenario::Scenario;
 use host_sim::sim::{Arith, RunOptions, run};
 
@@ -43,7 +44,8 @@ enum Command {
         /// The brain's arithmetic.
         #[arg(long, value_enum, default_value = "fixed")]
         arith: Arith,
-        /// Do not record every network step (no neurons.csv, no potential figures).
+        /// Do not record every network step (no neurons.csv, no potential figures). Implied by
+        /// any `--link` but `inproc`.
         #[arg(long)]
         no_neurons: bool,
         /// Where the brain runs: `inproc` (this process); `qemu[:ELF]` (the firmware under
@@ -54,7 +56,9 @@ enum Command {
         /// `-serial tcp::4444,server=on,nodelay=on`); `serial:PATH[@BAUD]` (a board on a
         /// serial port, 115200 baud by default). With a link, an in-process twin checks every
         /// robot step's state digest. With qemu the firmware's log goes to OUT/firmware.defmt
-        /// (raw) and OUT/firmware.log (decoded).
+        /// (raw) and OUT/firmware.log (decoded). With any link but `inproc` the brain is not in
+        /// this process, so its network steps are not recorded: no neurons.csv and no neuron
+        /// figures (mb_potentials, bsn).
         #[arg(long, default_value = "inproc", value_parser = parse_link)]
         link: LinkSpec,
         /// The robot: `sim` (the internal P3-AT model); `arcos:tcp:HOST:PORT` (an ARCOS server:
@@ -92,7 +96,7 @@ enum Command {
     Batch {
         /// The scenario file.
         scenario: PathBuf,
-        /// Seeds, inclusive: A..B.
+        /// Seeds, inclusive: A..B (at most 1000000).
         #[arg(long, value_parser = parse_seeds)]
         seeds: (u64, u64),
         /// Output directory (created).
@@ -113,7 +117,7 @@ enum Command {
     /// Run every scenario of a directory over many seeds and print the success rates as a
     /// Markdown table (the README's table).
     Table {
-        /// Seeds, inclusive: A..B.
+        /// Seeds, inclusive: A..B (at most 1000000).
         #[arg(long, value_parser = parse_seeds, default_value = "1..100")]
         seeds: (u64, u64),
         /// The scenarios directory.
@@ -130,15 +134,15 @@ enum Command {
     /// weights, EB estimate, behavior (lockstep on the same sensor frames) and outcomes
     /// (each arithmetic's own episode).
     Accuracy {
-        /// Seeds, inclusive: A..B.
+        /// Seeds, inclusive: A..B (at most 1000000).
         #[arg(long, value_parser = parse_seeds, default_value = "1..20")]
         seeds: (u64, u64),
         /// The scenarios directory.
         #[arg(long, default_value = "scenarios")]
         dir: PathBuf,
         /// Run every scenario for this many robot steps instead of its own count (the episode
-        /// still ends when the robot is home and has reported).
-        #[arg(long)]
+        /// still ends when the robot is home and has reported); at least 1.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         robot_steps: Option<u32>,
         /// Output directory (created): accuracy.csv, accuracy.json, accuracy.md.
         #[arg(long)]
@@ -149,16 +153,19 @@ enum Command {
     Neuron {
         /// `constant:I`, `ramp[:SLOPE[:START]]` (Izhikevich's class-1 ramp: 0.075 per time
         /// unit from t = 30) or `steps:I1@S1,I2@S2,...` (current I1 from network step S1 on).
+        /// With `--arith fixed` the current must stay within ±32767 (16.16 fixed point).
         #[arg(long)]
         current: host_sim::neuron_trace::Protocol,
-        /// Network steps.
-        #[arg(long, default_value_t = 2000)]
+        /// Network steps, 1 to 1000000.
+        #[arg(long, default_value_t = 2000,
+              value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_STEPS)))]
         steps: u32,
-        /// Integration step, in Izhikevich's time units (default: the model's 0.5).
-        #[arg(long)]
+        /// Integration step, in Izhikevich's time units (default: the model's 0.5); more than
+        /// 0 and at most 10, where forward Euler is far past giving meaningful spike times.
+        #[arg(long, value_parser = parse_h)]
         h: Option<f64>,
-        /// Euler sub-steps per network step.
-        #[arg(long, default_value_t = 1)]
+        /// Euler sub-steps per network step, at least 1.
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
         substeps: u16,
         /// The neuron: `class1` (MODEL.md §2: 0.04v² + 5v + 140) or `variant`
         /// (Izhikevich's 2004 class-1 code: 0.04v² + 4.1v + 108).
@@ -178,8 +185,9 @@ enum Command {
         /// Links to compare (repeat the option), as for `run --link`.
         #[arg(long = "link", value_parser = parse_link, default_values = ["inproc", "qemu"])]
         links: Vec<LinkSpec>,
-        /// Episodes per link (seeds 1..=N), run one after the other.
-        #[arg(long, default_value_t = 10)]
+        /// Episodes per link (seeds 1..=N), run one after the other; 1 to 1000000.
+        #[arg(long, default_value_t = 10,
+              value_parser = clap::value_parser!(u64).range(1..=MAX_SEEDS))]
         episodes: u64,
         /// Output directory (created): throughput.csv, throughput.json, throughput.{svg,png}.
         #[arg(long)]
@@ -226,6 +234,7 @@ fn parse_time_scale(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--seeds A..B`: inclusive, at most [`MAX_SEEDS`] of them.
 fn parse_seeds(s: &str) -> Result<(u64, u64), String> {
     let (a, b) = s
         .split_once("..")
@@ -238,10 +247,18 @@ fn parse_seeds(s: &str) -> Result<(u64, u64), String> {
         .trim()
         .parse()
         .map_err(|_| format!("{b:?} is not a seed"))?;
-    if b < a {
-        return Err(format!("the last seed {b} comes before the first {a}"));
-    }
+    host_sim::batch::seed_count(a, b).map_err(|e| e.to_string())?;
     Ok((a, b))
+}
+
+/// `neuron --h`: a step in (0, [`MAX_H`]].
+fn parse_h(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(h) if h.is_finite() && h > 0.0 && h <= MAX_H => Ok(h),
+        _ => Err(format!(
+            "{s:?} is not an integration step: more than 0 and at most {MAX_H} time units (the model's is 0.5)"
+        )),
+    }
 }
 
 fn main() -> ExitCode {
@@ -267,71 +284,26 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             time_scale,
         } => {
             let s = Scenario::load(&scenario)?;
-            let mut opts = RunOptions {
+            let opts = RunOptions {
                 seed: seed.unwrap_or(s.seed),
                 arith,
                 neurons: !no_neurons && s.figures.neurons,
             };
-            // With the firmware: its raw defmt log, decoded with the image after the run.
-            let mut firmware_log = None;
-            if robot != RobotSpec::Sim && link != LinkSpec::InProcess && arith != Arith::Fixed {
+            if link != LinkSpec::InProcess && arith != Arith::Fixed {
                 return Err("the firmware computes in fixed point: --arith fixed".into());
             }
-            let ep = match link {
-                _ if robot != RobotSpec::Sim => {
-                    if link != LinkSpec::InProcess {
-                        opts.neurons = false;
-                    }
-                    run_on_arcos(&s, opts, &link, &robot, time_scale)?
-                }
-                LinkSpec::InProcess => run(&s, opts),
-                remote => {
-                    if arith != Arith::Fixed {
-                        return Err("the firmware computes in fixed point: --arith fixed".into());
-                    }
-                    opts.neurons = false;
-                    let raw = match &remote {
-                        LinkSpec::Qemu(image) | LinkSpec::QemuStm32f405(image) => {
-                            std::fs::create_dir_all(&out)?;
-                            let raw = out.join("firmware.defmt");
-                            let image = host_sim::link::image_for(image, host_sim::sim::preset(&s));
-                            firmware_log = Some((image, raw.clone()));
-                            Some(raw)
-                        }
-                        _ => None,
-                    };
-                    host_sim::sim::run_on_link_logged(&s, opts.seed, &remote, raw.as_deref())?
-                }
-            };
-            let mut files = write_run(&out, &s, &opts, &ep)?;
-            if let Some((image, raw)) = firmware_log {
-                // The episode is written; a log that does not decode is only reported.
-                let path = out.join("firmware.log");
-                match host_sim::firmware_log::decode_files(&image, &raw) {
-                    Ok(log) => {
-                        std::fs::write(&path, log.text())?;
-                        files.push(raw);
-                        files.push(path);
-                        if log.malformed > 0 {
-                            say!("firmware log: {} malformed frames skipped", log.malformed);
-                        }
-                    }
-                    Err(e) => eprintln!("host-sim: firmware log not decoded: {e}"),
-                }
+            // Everything that can be checked before the episode, before the directory exists.
+            check_link(&link, &s)?;
+            if link != LinkSpec::InProcess && opts.neurons {
+                eprintln!(
+                    "host-sim: note: with --link {} the brain is not in this process: no neurons.csv and no neuron figures (mb_potentials, bsn)",
+                    host_sim::throughput::link_name(&link)
+                );
             }
-            say!(
-                "{} (seed {}, {}): {} robot steps",
-                ep.summary.scenario,
-                opts.seed,
-                ep.summary.arith,
-                ep.summary.robot_steps
-            );
-            for (name, ok) in &ep.summary.outcomes {
-                say!("  {:<28} {}", name, if *ok { "yes" } else { "NO" });
-            }
-            for (name, v) in &ep.summary.metrics {
-                say!("  {name:<28} {v:.3}");
-            }
+            let dir = OutDir::create(&out)?;
+            let (files, written) = run_episode(&s, opts, &link, &robot, time_scale, &out)
+                .inspect_err(|_| dir.discard())?;
+            dir.warn_stale(&written);
             say!("wrote {} files to {}", files.len(), out.display());
             Ok(())
         }
@@ -344,8 +316,15 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             link,
         } => {
             let s = Scenario::load(&scenario)?;
-            let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true, &link)?;
-            write_batch(&out, &runs, &report)?;
+            check_link(&link, &s)?;
+            let dir = OutDir::create(&out)?;
+            let batch = || -> Result<_, Box<dyn std::error::Error>> {
+                let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true, &link)?;
+                let files = write_batch(&out, &runs, &report)?;
+                Ok((report, files))
+            };
+            let (report, files) = batch().inspect_err(|_| dir.discard())?;
+            dir.warn_stale(&files);
             say!(
                 "{} ({}), seeds {}..{}:",
                 report.scenario,
@@ -374,16 +353,22 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             out,
         } => {
             use host_sim::accuracy::{self, Comparison};
+            // Every scenario read and the output directory made before the long work.
+            let scenarios = scenario_files(&dir)?
+                .iter()
+                .map(|path| Scenario::load(path))
+                .collect::<Result<Vec<_>, _>>()?;
+            let out_dir = OutDir::create(&out)?;
             let mut all = Vec::new();
             let mut sections: Vec<(Comparison, Vec<accuracy::ScenarioAccuracy>)> =
                 Comparison::ALL.iter().map(|&c| (c, Vec::new())).collect();
-            for path in scenario_files(&dir)? {
-                let mut s = Scenario::load(&path)?;
+            for mut s in scenarios {
                 if let Some(n) = robot_steps {
                     s.robot_steps = n;
                 }
                 for (c, rows) in &mut sections {
-                    let seeds = accuracy::compare_seeds(&s, seeds.0, seeds.1, *c);
+                    let seeds = accuracy::compare_seeds(&s, seeds.0, seeds.1, *c)
+                        .inspect_err(|_| out_dir.discard())?;
                     rows.push(accuracy::aggregate(&seeds));
                     if *c == Comparison::FixedVsF64 {
                         all.extend(seeds);
@@ -394,6 +379,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 say!("{}:\n{}", c.title(), accuracy::table(rows));
             }
             let files = accuracy::write_accuracy(&out, &all, &sections)?;
+            out_dir.warn_stale(&files);
             say!("wrote {} files to {}", files.len(), out.display());
             Ok(())
         }
@@ -411,12 +397,11 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 NeuronForm::Variant => brain_core::NeuronConfig::CLASS_1_VARIANT,
             };
             if let Some(h) = h {
-                if !(h.is_finite() && h > 0.0) {
-                    return Err(format!("--h must be a positive step, not {h}").into());
-                }
                 cfg.h = h;
             }
-            cfg.substeps = substeps.max(1);
+            cfg.substeps = substeps;
+            host_sim::neuron_trace::check_currents(&current, steps, cfg.h, arith)
+                .map_err(|e| format!("--current: {e}"))?;
             let trace = host_sim::neuron_trace::trace(&cfg, &current, steps, arith);
             host_sim::neuron_trace::write_trace(&out, &trace)?;
             let spikes = trace.iter().filter(|s| s.spiked).count();
@@ -437,9 +422,14 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             out,
         } => {
             let s = Scenario::load(&scenario)?;
+            for spec in &links {
+                check_link(spec, &s)?;
+            }
+            let dir = OutDir::create(&out)?;
             let mut rows = Vec::new();
             for spec in &links {
-                let r = host_sim::throughput::measure(&s, spec, 1, episodes)?;
+                let r = host_sim::throughput::measure(&s, spec, 1, episodes)
+                    .inspect_err(|_| dir.discard())?;
                 say!(
                     "  {:<28} {:>5} robot steps in {:7.3} s = {:>9.0} steps/s (open {:.3} s)",
                     r.link,
@@ -451,6 +441,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 rows.push(r);
             }
             let files = host_sim::throughput::write_throughput(&out, s.experiment.name(), &rows)?;
+            dir.warn_stale(&files);
             say!("wrote {} files to {}", files.len(), out.display());
             Ok(())
         }
@@ -460,7 +451,10 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             arith,
             jobs,
         } => {
-            say!("| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|");
+            // The whole table first: nothing is printed unless every scenario ran.
+            let mut table = String::from(
+                "| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|",
+            );
             for path in scenario_files(&dir)? {
                 let s = Scenario::load(&path)?;
                 let (_, report) = run_batch(
@@ -473,8 +467,8 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     &LinkSpec::InProcess,
                 )?;
                 for (name, r) in &report.outcomes {
-                    say!(
-                        "| {} | `{}` | {}/{} | {:.0} % | {:.0}–{:.0} % |",
+                    table += &format!(
+                        "\n| {} | `{}` | {}/{} | {:.0} % | {:.0}–{:.0} % |",
                         report.scenario,
                         name,
                         r.successes,
@@ -485,11 +479,12 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     );
                 }
             }
+            say!("{table}");
             Ok(())
         }
         Command::List { dir } => list(&dir),
         Command::FirmwareLog { raw, elf } => {
-            let elf = elf.unwrap_or_else(host_sim::link::default_image);
+            let elf = firmware_elf(elf, host_sim::link::default_image())?;
             let log = host_sim::firmware_log::decode_files(&elf, &raw)?;
             for line in &log.lines {
                 say!("{line}");
@@ -506,6 +501,156 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             seed,
             sessions,
         } => serve(&scenario, &arcos, time_scale, seed, sessions),
+    }
+}
+
+/// The image `firmware-log` decodes with: `--elf`, or else `default` (the `cargo xtask
+/// firmware` image), which must exist.
+fn firmware_elf(elf: Option<PathBuf>, default: PathBuf) -> Result<PathBuf, String> {
+    match elf {
+        Some(elf) => Ok(elf),
+        None if default.is_file() => Ok(default),
+        None => Err(format!(
+            "no firmware image at {} (build it: cargo xtask firmware, or pass --elf)",
+            default.display()
+        )),
+    }
+}
+
+/// `host-sim run` after its checks: the episode on `robot` with the brain behind `link`,
+/// written into `out` (made already). Returns the files it counts and every file it wrote
+/// (with a firmware log that did not decode, its raw log).
+fn run_episode(
+    s: &Scenario,
+    mut opts: RunOptions,
+    link: &LinkSpec,
+    robot: &RobotSpec,
+    time_scale: f64,
+    out: &Path,
+) -> Result<(Vec<PathBuf>, Vec<PathBuf>), Box<dyn std::error::Error>> {
+    // With the firmware: its raw defmt log, decoded with the image after the run.
+    let mut firmware_log = None;
+    let ep = match link {
+        _ if *robot != RobotSpec::Sim => {
+            if *link != LinkSpec::InProcess {
+                opts.neurons = false;
+            }
+            run_on_arcos(s, opts, link, robot, time_scale)?
+        }
+        LinkSpec::InProcess => run(s, opts),
+        remote => {
+            opts.neurons = false;
+            let raw = link_image(remote, s).map(|image| {
+                let raw = out.join("firmware.defmt");
+                firmware_log = Some((image, raw.clone()));
+                raw
+            });
+            host_sim::sim::run_on_link_logged(s, opts.seed, remote, raw.as_deref())?
+        }
+    };
+    let mut files = write_run(out, s, &opts, &ep)?;
+    let mut written = files.clone();
+    if let Some((image, raw)) = firmware_log {
+        written.push(raw.clone());
+        // The episode is written; a log that does not decode is only reported.
+        let path = out.join("firmware.log");
+        match host_sim::firmware_log::decode_files(&image, &raw) {
+            Ok(log) => {
+                std::fs::write(&path, log.text())?;
+                files.push(raw);
+                files.push(path.clone());
+                written.push(path);
+                if log.malformed > 0 {
+                    say!("firmware log: {} malformed frames skipped", log.malformed);
+                }
+            }
+            Err(e) => eprintln!("host-sim: firmware log not decoded: {e}"),
+        }
+    }
+    say!(
+        "{} (seed {}, {}): {} robot steps",
+        ep.summary.scenario,
+        opts.seed,
+        ep.summary.arith,
+        ep.summary.robot_steps
+    );
+    for (name, ok) in &ep.summary.outcomes {
+        say!("  {:<28} {}", name, if *ok { "yes" } else { "NO" });
+    }
+    for (name, v) in &ep.summary.metrics {
+        say!("  {name:<28} {v:.3}");
+    }
+    Ok((files, written))
+}
+
+/// The firmware image a QEMU `link` runs for scenario `s` (as the link opens it); `None` for
+/// the other links.
+fn link_image(link: &LinkSpec, s: &Scenario) -> Option<PathBuf> {
+    match link {
+        LinkSpec::Qemu(image) => Some(host_sim::link::image_for(image, host_sim::sim::preset(s))),
+        LinkSpec::QemuStm32f405(image) => Some(image.clone()),
+        _ => None,
+    }
+}
+
+/// What can be checked of `link` for scenario `s` before any work or output: that the
+/// firmware runs the scenario's brain (a preset), and that a QEMU link's image exists.
+fn check_link(link: &LinkSpec, s: &Scenario) -> Result<(), LinkError> {
+    if *link != LinkSpec::InProcess {
+        host_sim::sim::checked_preset(s)?;
+    }
+    match link_image(link, s) {
+        Some(image) if !image.is_file() => Err(LinkError::NoImage(image)),
+        _ => Ok(()),
+    }
+}
+
+/// The output directory of a command, made before its work so that a bad `--out` fails at
+/// once rather than after the work.
+struct OutDir {
+    /// The directory.
+    path: PathBuf,
+    /// Whether this command made it (it did not exist).
+    created: bool,
+}
+
+impl OutDir {
+    /// Makes `path` unless it is a directory already.
+    fn create(path: &Path) -> Result<OutDir, OutputError> {
+        let created = !path.exists();
+        create_output_dir(path)?;
+        Ok(OutDir {
+            path: path.to_path_buf(),
+            created,
+        })
+    }
+
+    /// After the command failed: removes the directory again if this command made it and
+    /// left nothing in it (but an empty firmware log, which QEMU opens before it boots).
+    fn discard(&self) {
+        if !self.created {
+            return;
+        }
+        let raw = self.path.join("firmware.defmt");
+        if std::fs::metadata(&raw).is_ok_and(|m| m.is_file() && m.len() == 0) {
+            let _ = std::fs::remove_file(&raw);
+        }
+        // Only an empty directory is removed.
+        let _ = std::fs::remove_dir(&self.path);
+    }
+
+    /// After the command wrote `written` into it: warns on stderr about host-sim output files
+    /// of an earlier run that this one did not overwrite (the user's own files are left
+    /// alone, and so are those).
+    fn warn_stale(&self, written: &[PathBuf]) {
+        let stale = stale_outputs(&self.path, written);
+        if !stale.is_empty() {
+            eprintln!(
+                "host-sim: warning: {} also holds output files of an earlier run, not written by this one (the directory mixes runs): {}",
+                self.path.display(),
+                stale.join(", ")
+            );
+        }
     }
 }
 
@@ -563,7 +708,8 @@ fn serve(
         opts.seed
     );
     let reports = server.serve()?;
-    say!("served {} sessions", reports.len());
+    let n = reports.len();
+    say!("served {n} session{}", if n == 1 { "" } else { "s" });
     Ok(())
 }
 
@@ -588,4 +734,28 @@ fn list(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn firmware_log_without_an_image_says_how_to_get_one() {
+        let missing = PathBuf::from("/nonexistent/flybrain-firmware");
+        let e = firmware_elf(None, missing.clone()).unwrap_err();
+        assert!(
+            e.contains("/nonexistent/flybrain-firmware")
+                && e.contains("cargo xtask firmware")
+                && e.contains("--elf"),
+            "{e}"
+        );
+        // An image given is used as it is (its own read error names it).
+        assert_eq!(
+            firmware_elf(Some(missing.clone()), PathBuf::new()),
+            Ok(missing)
+        );
+        let here = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
+        assert_eq!(firmware_elf(None, here.clone()), Ok(here));
+    }
 }

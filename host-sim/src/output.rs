@@ -25,6 +25,104 @@ fn fail(path: &Path, e: impl std::fmt::Display) -> OutputError {
     }
 }
 
+/// Creates the output directory `dir` (and its parents) unless it is one already. The error
+/// names the directory and says why it could not be created: that it (or a parent) exists
+/// and is not a directory, or what the system said.
+pub fn create_output_dir(dir: &Path) -> Result<(), OutputError> {
+    let fail = |why: String| OutputError {
+        path: dir.to_path_buf(),
+        message: format!("cannot create the output directory: {why}"),
+    };
+    match fs::metadata(dir) {
+        Ok(m) if m.is_dir() => return Ok(()),
+        Ok(_) => return Err(fail("it exists and is not a directory".into())),
+        Err(_) => {}
+    }
+    fs::create_dir_all(dir).map_err(|e| {
+        // A parent that is a file: name it rather than "Not a directory".
+        let file = dir
+            .ancestors()
+            .skip(1)
+            .filter(|a| !a.as_os_str().is_empty())
+            .find(|a| a.exists())
+            .filter(|a| !a.is_dir());
+        match file {
+            Some(a) => fail(format!("{} exists and is not a directory", a.display())),
+            None => fail(e.to_string()),
+        }
+    })
+}
+
+/// The figures a run can draw (see [`crate::figures::write_figures`]), each as `NAME.svg`
+/// and `NAME.png`.
+pub const RUN_FIGURES: [&str; 6] = [
+    "trajectory",
+    "mb_potentials",
+    "weights",
+    "punishment_values",
+    "eb_estimate",
+    "bsn",
+];
+
+/// The other files a run can write: [`write_run`]'s, and with the firmware under QEMU its
+/// raw and decoded log.
+pub const RUN_FILES: [&str; 6] = [
+    "config.toml",
+    "steps.csv",
+    "neurons.csv",
+    "summary.json",
+    "firmware.defmt",
+    "firmware.log",
+];
+
+/// The files `host-sim batch` writes.
+pub const BATCH_FILES: [&str; 2] = ["batch.csv", "batch.json"];
+
+/// The files `host-sim accuracy` writes.
+pub const ACCURACY_FILES: [&str; 3] = ["accuracy.csv", "accuracy.json", "accuracy.md"];
+
+/// The files `host-sim throughput` writes.
+pub const THROUGHPUT_FILES: [&str; 4] = [
+    "throughput.csv",
+    "throughput.json",
+    "throughput.svg",
+    "throughput.png",
+];
+
+/// Every file name a host-sim command can write into its output directory.
+pub fn known_outputs() -> Vec<String> {
+    let figures = RUN_FIGURES
+        .iter()
+        .flat_map(|f| [format!("{f}.svg"), format!("{f}.png")]);
+    RUN_FILES
+        .iter()
+        .map(|f| f.to_string())
+        .chain(figures)
+        .chain(
+            BATCH_FILES
+                .iter()
+                .chain(&ACCURACY_FILES)
+                .chain(&THROUGHPUT_FILES)
+                .map(|f| f.to_string()),
+        )
+        .collect()
+}
+
+/// The host-sim output files in `dir` that are not among `written` (the files this run
+/// wrote there): left by an earlier run, so that `dir` mixes runs. Names, in the order of
+/// [`known_outputs`]; other files are the user's and not listed.
+pub fn stale_outputs(dir: &Path, written: &[PathBuf]) -> Vec<String> {
+    known_outputs()
+        .into_iter()
+        .filter(|name| {
+            let ours = written
+                .iter()
+                .any(|w| w.file_name().is_some_and(|n| n == name.as_str()));
+            !ours && dir.join(name).exists()
+        })
+        .collect()
+}
+
 /// Writes everything of an episode into `dir` (created if needed); returns the files.
 pub fn write_run(
     dir: &Path,
@@ -32,7 +130,7 @@ pub fn write_run(
     opts: &RunOptions,
     ep: &Episode,
 ) -> Result<Vec<PathBuf>, OutputError> {
-    fs::create_dir_all(dir).map_err(|e| fail(dir, e))?;
+    create_output_dir(dir)?;
     let mut files = Vec::new();
 
     // The resolved scenario, with the seed and arithmetic actually used.
@@ -210,4 +308,80 @@ fn write_neurons(path: &Path, ep: &Episode) -> Result<(), Box<dyn std::error::Er
     }
     out.flush()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{Arith, run};
+
+    fn temp(name: &str) -> PathBuf {
+        std::env::temp_dir().join(format!("flybrain-output-{name}-{}", std::process::id()))
+    }
+
+    #[test]
+    fn the_output_directory_is_made_or_refused_by_name() {
+        let base = temp("dir");
+        let _ = fs::remove_dir_all(&base);
+        let nested = base.join("a/b");
+        create_output_dir(&nested).unwrap();
+        assert!(nested.is_dir());
+        // A directory already there is fine.
+        create_output_dir(&nested).unwrap();
+        let file = base.join("file");
+        fs::write(&file, "mine").unwrap();
+        let e = create_output_dir(&file).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&file.display().to_string())
+                && e.contains("cannot create the output directory")
+                && e.contains("it exists and is not a directory"),
+            "{e}"
+        );
+        let e = create_output_dir(&file.join("sub"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("{} exists and is not a directory", file.display())),
+            "{e}"
+        );
+        assert_eq!(fs::read_to_string(&file).unwrap(), "mine");
+        let _ = fs::remove_dir_all(&base);
+    }
+
+    #[test]
+    fn every_file_a_run_writes_is_known_and_earlier_ones_are_found_stale() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/fb-color.toml");
+        let s = Scenario::load(&path).unwrap();
+        let dir = temp("stale");
+        let _ = fs::remove_dir_all(&dir);
+        let opts = |neurons| RunOptions {
+            seed: s.seed,
+            arith: Arith::Fixed,
+            neurons,
+        };
+        // With neurons the scenario draws every figure.
+        let files = write_run(&dir, &s, &opts(true), &run(&s, opts(true))).unwrap();
+        let known = known_outputs();
+        for f in &files {
+            let name = f.file_name().unwrap().to_string_lossy().into_owned();
+            assert!(known.contains(&name), "{name} is not in known_outputs()");
+        }
+        assert_eq!(files.len(), RUN_FILES.len() - 2 + 2 * RUN_FIGURES.len());
+        assert!(stale_outputs(&dir, &files).is_empty());
+        // Without neurons, into the same directory: the earlier neuron files are left over;
+        // the user's own files are not listed.
+        fs::write(dir.join("notes.txt"), "mine").unwrap();
+        let files = write_run(&dir, &s, &opts(false), &run(&s, opts(false))).unwrap();
+        assert_eq!(
+            stale_outputs(&dir, &files),
+            [
+                "neurons.csv",
+                "mb_potentials.svg",
+                "mb_potentials.png",
+                "bsn.svg",
+                "bsn.png"
+            ]
+        );
+        let _ = fs::remove_dir_all(&dir);
+    }
 }

@@ -41,7 +41,8 @@ pub fn link_name(spec: &LinkSpec) -> String {
     }
 }
 
-/// Runs seeds `first..first + episodes` of `s` through `spec`, one after the other.
+/// Runs seeds `first..first + episodes` of `s` through `spec`, one after the other (an error
+/// when the last seed would pass `u64::MAX`).
 pub fn measure(
     s: &Scenario,
     spec: &LinkSpec,
@@ -51,7 +52,13 @@ pub fn measure(
     let mut steps = 0u64;
     let mut seconds = 0.0;
     let mut open = 0.0;
-    for seed in first..first + episodes {
+    let end = first.checked_add(episodes).ok_or_else(|| {
+        LinkError::Spec(format!(
+            "{episodes} episodes from seed {first} run past the last seed {}",
+            u64::MAX
+        ))
+    })?;
+    for seed in first..end {
         let ep = if *spec == LinkSpec::InProcess {
             let t = Instant::now();
             let opts = RunOptions {
@@ -104,7 +111,7 @@ pub fn write_throughput(
         path: p.to_path_buf(),
         message: e.to_string(),
     };
-    std::fs::create_dir_all(dir).map_err(|e| fail(dir, &e))?;
+    crate::output::create_output_dir(dir)?;
     let csv_path = dir.join("throughput.csv");
     let write_csv = || -> Result<(), Box<dyn std::error::Error>> {
         let mut w = csv::Writer::from_path(&csv_path)?;

@@ -47,10 +47,13 @@ fn num(v: &Value, key: &str) -> f64 {
 /// Measures and returns the host section of the report (Markdown).
 pub fn report(root: &Path, cargo: &mut dyn FnMut() -> Command) -> Result<String, String> {
     let out = root.join("runs/perf");
-    let release = root.join("target/release");
+    // Built into the workspace's own target directory whatever CARGO_TARGET_DIR says, so
+    // that the binaries timed are the ones just built.
+    let target = root.join("target");
+    let release = target.join("release");
     run(
         "cargo build --release -p host-sim -p brain-core --examples --bins",
-        cargo().args([
+        cargo().env("CARGO_TARGET_DIR", &target).args([
             "build",
             "--release",
             "-p",

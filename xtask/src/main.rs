@@ -278,9 +278,18 @@ fn test() -> Result<(), String> {
     outcome
 }
 
+/// The firmware's own target directory, where `host-sim` and the commands here look for its
+/// images.
+fn firmware_target_dir() -> PathBuf {
+    root().join("firmware/target")
+}
+
+/// Cargo in the firmware's own workspace (`firmware/`), building into
+/// [`firmware_target_dir`] whatever `CARGO_TARGET_DIR` the environment sets.
 fn firmware_cargo() -> Command {
     let mut c = cargo();
-    c.current_dir(root().join("firmware"));
+    c.current_dir(root().join("firmware"))
+        .env("CARGO_TARGET_DIR", firmware_target_dir());
     c
 }
 
@@ -306,7 +315,7 @@ fn firmware_checks() -> Result<(), String> {
 /// The release image of the default features (the rescue brain): what `host-sim --link
 /// qemu` runs.
 fn firmware_image() -> PathBuf {
-    root().join("firmware/target/thumbv7m-none-eabi/release/flybrain-firmware")
+    firmware_target_dir().join(format!("{FIRMWARE_TARGET}/release/flybrain-firmware"))
 }
 
 /// The release image with the 4-drive brain of the BSN test (feature `bsn-test`) as well,
@@ -431,9 +440,7 @@ fn perf() -> Result<(), String> {
         "firmware: cargo build (stm32f405, cycles, thumbv7em-none-eabihf)",
         firmware_cargo().arg("build").args(m4_args),
     )?;
-    let m4_built = root().join(format!(
-        "firmware/target/{STM32_TARGET}/release/flybrain-firmware"
-    ));
+    let m4_built = firmware_target_dir().join(format!("{STM32_TARGET}/release/flybrain-firmware"));
     let m4_image = m4_built.with_file_name("flybrain-firmware-perf-m4-fixed");
     std::fs::copy(&m4_built, &m4_image)
         .map_err(|e| format!("copying the M4 image to {}: {e}", m4_image.display()))?;
@@ -534,4 +541,34 @@ fn fuzz(secs: u32) -> Result<(), String> {
                 &format!("-max_total_time={secs}"),
             ]),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_firmware_builds_into_its_own_target_directory_whatever_the_environment_says() {
+        // Run with CARGO_TARGET_DIR set elsewhere (`CARGO_TARGET_DIR=/tmp/t cargo test`), the
+        // firmware's cargo must not inherit it.
+        let out = firmware_cargo()
+            .args([
+                "metadata",
+                "--format-version",
+                "1",
+                "--no-deps",
+                "--offline",
+            ])
+            .output()
+            .expect("cargo runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let meta: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let dir = meta["target_directory"].as_str().expect("target_directory");
+        assert_eq!(Path::new(dir), firmware_target_dir());
+        assert!(firmware_image().starts_with(firmware_target_dir()));
+    }
 }
