@@ -389,6 +389,16 @@ pub fn compare_seeds(
         .collect())
 }
 
+/// A table cell for a fraction of spikes matched: `–` when neither arithmetic spiked (a
+/// network the scenario never drives), where a percentage of nothing would read as a result.
+fn matched_cell(fraction: f64, spikes: u64) -> String {
+    if spikes == 0 {
+        "– (no spikes)".into()
+    } else {
+        format!("{:.2} % of {spikes}", 100.0 * fraction)
+    }
+}
+
 /// The Markdown table of `rows` (one line per scenario).
 pub fn table(rows: &[ScenarioAccuracy]) -> String {
     let mut t = String::from(
@@ -407,14 +417,12 @@ pub fn table(rows: &[ScenarioAccuracy]) -> String {
             agree.push('–');
         }
         t.push_str(&format!(
-            "| {} | {} | {} | {:.2} % of {} | {:.2} % of {} | {:.4} | {:.2} | {:.2} % | {} |\n",
+            "| {} | {} | {} | {} | {} | {:.4} | {:.2} | {:.2} % | {} |\n",
             r.scenario,
             r.seeds,
             r.robot_steps,
-            100.0 * r.mb_matched,
-            r.mb_spikes.fixed.max(r.mb_spikes.f64),
-            100.0 * r.bsn_matched,
-            r.bsn_spikes.fixed.max(r.bsn_spikes.f64),
+            matched_cell(r.mb_matched, r.mb_spikes.fixed.max(r.mb_spikes.f64)),
+            matched_cell(r.bsn_matched, r.bsn_spikes.fixed.max(r.bsn_spikes.f64)),
             r.max_weight_diff,
             r.max_eb_diff_mm,
             100.0 * r.same_behavior,
@@ -527,6 +535,12 @@ mod tests {
             }
         );
         assert!((m.fraction() - 2.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_network_without_spikes_reads_as_none_not_as_a_percentage() {
+        assert_eq!(matched_cell(1.0, 0), "– (no spikes)");
+        assert_eq!(matched_cell(0.5, 10), "50.00 % of 10");
     }
 
     #[test]
