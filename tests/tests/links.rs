@@ -122,6 +122,7 @@ fn faulty_episode(to_core: bool, seed: u64) {
     let policy = RetryPolicy {
         answer_timeout: Duration::from_millis(500),
         attempts: 4,
+        ..RetryPolicy::QEMU
     };
     let preset = checked_preset(&s).unwrap();
     let mut link = QemuLink::start_with(&default_image(), preset, seed, policy, None, |u| {
@@ -275,6 +276,7 @@ fn a_silent_core_is_named_after_every_attempt() {
     let policy = RetryPolicy {
         answer_timeout: Duration::from_millis(100),
         attempts: 3,
+        ..RetryPolicy::LINE
     };
     let start = Instant::now();
     let e = FramedLink::open(stream, format!("tcp:{addr}"), policy, Preset::Rescue, 1)
@@ -284,6 +286,7 @@ fn a_silent_core_is_named_after_every_attempt() {
     let msg = e.to_string();
     assert!(matches!(e, LinkError::Silent { attempts: 3, .. }), "{msg}");
     assert!(msg.contains(&addr) && msg.contains("Hello"), "{msg}");
+    assert!(msg.contains("on this port, at this baud rate?"), "{msg}");
     // Three attempts of 100 ms each, no more, no less.
     assert!(waited >= Duration::from_millis(300), "{waited:?}");
     assert!(waited < Duration::from_secs(3), "{waited:?}");

@@ -83,12 +83,13 @@ pub enum LinkError {
     Unexpected(String),
     /// No answer after every attempt.
     #[error(
-        "the core at {place} did not answer {what} ({attempts} attempts, {timeout:?} each): {}",
-        silent_hint(place)
+        "the core at {place} did not answer {what} ({attempts} attempts, {timeout:?} each): {hint}"
     )]
     Silent {
         /// Where the core is.
         place: String,
+        /// What to check (the link's [`RetryPolicy::silent_hint`]).
+        hint: &'static str,
         /// The request.
         what: &'static str,
         /// Attempts made.
@@ -102,18 +103,6 @@ pub enum LinkError {
     /// The option `--link` is malformed.
     #[error("{0}")]
     Spec(String),
-}
-
-/// What to check when the core at `place` stays silent: for a QEMU link the image (a QEMU
-/// whose guest is not the flybrain firmware, or not the one for its machine, runs on and
-/// answers nothing), for a port or socket the line.
-fn silent_hint(place: &str) -> &'static str {
-    if place.starts_with("qemu") {
-        "is the image the flybrain firmware built for this machine (`qemu:` the LM3S6965 image, \
-         `qemu-stm32f405:` the STM32F405 one)?"
-    } else {
-        "is it running the flybrain firmware, on this port, at this baud rate?"
-    }
 }
 
 /// A brain behind a link: one robot step at a time, then the target report.
@@ -188,6 +177,8 @@ pub struct RetryPolicy {
     pub answer_timeout: Duration,
     /// Sends of one request in all (at least 1).
     pub attempts: u32,
+    /// What to check when the core never answers (in [`LinkError::Silent`]).
+    pub silent_hint: &'static str,
 }
 
 impl RetryPolicy {
@@ -196,12 +187,17 @@ impl RetryPolicy {
     pub const LINE: RetryPolicy = RetryPolicy {
         answer_timeout: Duration::from_secs(1),
         attempts: 5,
+        silent_hint: "is it running the flybrain firmware, on this port, at this baud rate?",
     };
     /// For the firmware under QEMU, which emulates the Cortex-M3 in software and shares the
     /// host's cores with the simulation (and other QEMUs in a batch).
+    /// A QEMU whose guest is not the flybrain firmware, or not the one for its machine, runs
+    /// on and answers nothing: the image is what to check.
     pub const QEMU: RetryPolicy = RetryPolicy {
         answer_timeout: Duration::from_secs(5),
         attempts: 4,
+        silent_hint: "is the image the flybrain firmware built for this machine (`qemu:` the \
+                      LM3S6965 image, `qemu-stm32f405:` the STM32F405 one)?",
     };
 }
 
@@ -321,6 +317,7 @@ impl<T: Read + Write + Send> FramedLink<T> {
         }
         Err(LinkError::Silent {
             place: self.place.clone(),
+            hint: self.policy.silent_hint,
             what: "Configure",
             attempts: self.policy.attempts,
             timeout: self.policy.answer_timeout,
@@ -363,6 +360,7 @@ impl<T: Read + Write + Send> FramedLink<T> {
         }
         Err(LinkError::Silent {
             place: self.place.clone(),
+            hint: self.policy.silent_hint,
             what,
             attempts: self.policy.attempts,
             timeout: self.policy.answer_timeout,
