@@ -583,14 +583,9 @@ fn run_episode(
     Ok((files, written))
 }
 
-/// The firmware image a QEMU `link` runs for scenario `s` (as the link opens it); `None` for
-/// the other links.
+/// The firmware image a QEMU `link` runs for scenario `s`; `None` for the other links.
 fn link_image(link: &LinkSpec, s: &Scenario) -> Option<PathBuf> {
-    match link {
-        LinkSpec::Qemu(image) => Some(host_sim::link::image_for(image, host_sim::sim::preset(s))),
-        LinkSpec::QemuStm32f405(image) => Some(image.clone()),
-        _ => None,
-    }
+    link.qemu(host_sim::sim::preset(s)).map(|(_, image)| image)
 }
 
 /// What can be checked of `link` for scenario `s` before any work or output: that the

@@ -578,6 +578,17 @@ impl LinkSpec {
         self.open_logged(preset, seed, None)
     }
 
+    /// The machine and the firmware image a QEMU link runs for `preset` (see [`image_for`]);
+    /// `None` for the other links.
+    pub fn qemu(&self, preset: Preset) -> Option<(QemuMachine, PathBuf)> {
+        match self {
+            LinkSpec::Qemu(image) => Some((QemuMachine::Lm3s6965evb, image_for(image, preset))),
+            // One image: the 2-drive brain (a BsnTest `Configure` is answered `Unsupported`).
+            LinkSpec::QemuStm32f405(image) => Some((QemuMachine::Netduinoplus2, image.clone())),
+            _ => None,
+        }
+    }
+
     /// [`open`](Self::open); for `qemu`, the firmware's raw defmt log (QEMU's stdout) goes
     /// to `firmware_log` (see [`crate::firmware_log`]). A core on a line logs on its own
     /// channel (RTT on a probe), not here.
@@ -587,25 +598,17 @@ impl LinkSpec {
         seed: u64,
         firmware_log: Option<&std::path::Path>,
     ) -> Result<Option<Box<dyn Link>>, LinkError> {
-        Ok(match self {
-            LinkSpec::InProcess => None,
-            LinkSpec::Qemu(image) => {
-                let image = image_for(image, preset);
-                Some(Box::new(QemuLink::start_logged(
-                    &image,
-                    preset,
-                    seed,
-                    firmware_log,
-                )?))
-            }
-            // One image: the 2-drive brain (a BsnTest `Configure` is answered `Unsupported`).
-            LinkSpec::QemuStm32f405(image) => Some(Box::new(QemuLink::start_on(
-                QemuMachine::Netduinoplus2,
-                image,
+        if let Some((machine, image)) = self.qemu(preset) {
+            return Ok(Some(Box::new(QemuLink::start_on(
+                machine,
+                &image,
                 preset,
                 seed,
                 firmware_log,
-            )?)),
+            )?)));
+        }
+        Ok(match self {
+            LinkSpec::InProcess | LinkSpec::Qemu(_) | LinkSpec::QemuStm32f405(_) => None,
             LinkSpec::Tcp(addr) => Some(Box::new(open_tcp(addr, preset, seed)?)),
             LinkSpec::Serial { path, baud } => {
                 Some(Box::new(open_serial(path, *baud, preset, seed)?))
