@@ -695,6 +695,17 @@ mod png_backend {
 // ---------------------------------------------------------------------------------------------
 // The figures
 
+/// The name of every figure a run can draw, each written as `NAME.svg` and `NAME.png`.
+pub const FIGURE_NAMES: [&str; Figure::ALL.len()] = {
+    let mut names = [""; Figure::ALL.len()];
+    let mut k = 0;
+    while k < names.len() {
+        names[k] = Figure::ALL[k].name();
+        k += 1;
+    }
+    names
+};
+
 #[derive(Clone, Copy, Debug)]
 enum Figure {
     Trajectory,
@@ -715,7 +726,7 @@ impl Figure {
         Figure::Bsn,
     ];
 
-    fn name(self) -> &'static str {
+    const fn name(self) -> &'static str {
         match self {
             Figure::Trajectory => "trajectory",
             Figure::MbPotentials => "mb_potentials",

@@ -53,19 +53,8 @@ pub fn create_output_dir(dir: &Path) -> Result<(), OutputError> {
     })
 }
 
-/// The figures a run can draw (see [`crate::figures::write_figures`]), each as `NAME.svg`
-/// and `NAME.png`.
-pub const RUN_FIGURES: [&str; 6] = [
-    "trajectory",
-    "mb_potentials",
-    "weights",
-    "punishment_values",
-    "eb_estimate",
-    "bsn",
-];
-
-/// The other files a run can write: [`write_run`]'s, and with the firmware under QEMU its
-/// raw and decoded log.
+/// The files a run writes besides its figures ([`crate::figures::FIGURE_NAMES`]):
+/// [`write_run`]'s, and with the firmware under QEMU its raw and decoded log.
 pub const RUN_FILES: [&str; 6] = [
     "config.toml",
     "steps.csv",
@@ -91,7 +80,7 @@ pub const THROUGHPUT_FILES: [&str; 4] = [
 
 /// Every file name a host-sim command can write into its output directory.
 pub fn known_outputs() -> Vec<String> {
-    let figures = RUN_FIGURES
+    let figures = crate::figures::FIGURE_NAMES
         .iter()
         .flat_map(|f| [format!("{f}.svg"), format!("{f}.png")]);
     RUN_FILES
@@ -366,7 +355,10 @@ mod tests {
             let name = f.file_name().unwrap().to_string_lossy().into_owned();
             assert!(known.contains(&name), "{name} is not in known_outputs()");
         }
-        assert_eq!(files.len(), RUN_FILES.len() - 2 + 2 * RUN_FIGURES.len());
+        assert_eq!(
+            files.len(),
+            RUN_FILES.len() - 2 + 2 * crate::figures::FIGURE_NAMES.len()
+        );
         assert!(stale_outputs(&dir, &files).is_empty());
         // Without neurons, into the same directory: the earlier neuron files are left over;
         // the user's own files are not listed.
