@@ -144,9 +144,7 @@ impl Protocol {
                 .map_or(0.0, |&(_, i)| i),
         }
     }
-}
 
-impl Protocol {
     /// The network step of `1..=steps` with the largest current in magnitude (the first of
     /// equal ones), and that current; `None` without steps. The current is piecewise constant
     /// (`constant`, `steps`) or zero then linear in time (`ramp`), so the largest is at the

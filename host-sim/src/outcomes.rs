@@ -90,14 +90,12 @@ pub fn judge<S: Scalar, const N: usize>(
         let h = world.home();
         (p.x - h.x).hypot(p.y - h.y)
     };
-    let rested_at_home = steps
-        .last()
-        .is_some_and(|r| r.behavior == "Rest" && r.reason == "Eb");
-    // Homing chosen: a homing command, or the rest homing gives at home (the only source of a
-    // rest for the EB's reason), if the battery runs low there.
+    let rested_at_home = steps.last().is_some_and(|r| r.rested_at_home());
+    // Homing chosen: a homing command, or the rest homing gives at home, if the battery runs
+    // low there.
     let homing_from = steps
         .iter()
-        .position(|r| r.behavior == "Homing" || (r.behavior == "Rest" && r.reason == "Eb"));
+        .position(|r| r.behavior == "Homing" || r.rested_at_home());
     // Homing was chosen, and the robot stopped at home (EB) within 1 m of the true home.
     let home_reached =
         homing_from.is_some() && rested_at_home && home_distance <= home_radius_mm + 500.0;

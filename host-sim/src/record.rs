@@ -120,6 +120,14 @@ pub struct StepRecord {
     pub digest: u64,
 }
 
+impl StepRecord {
+    /// Whether the robot rested at home: the rest that homing gives there, the only rest for
+    /// the EB's reason.
+    pub fn rested_at_home(&self) -> bool {
+        self.behavior == "Rest" && self.reason == "Eb"
+    }
+}
+
 /// One network step of the MB and the BSN (membrane potentials in mV, spikes).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct NeuronSample {
