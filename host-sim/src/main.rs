@@ -589,15 +589,13 @@ fn link_image(link: &LinkSpec, s: &Scenario) -> Option<PathBuf> {
 }
 
 /// What can be checked of `link` for scenario `s` before any work or output: that the
-/// firmware runs the scenario's brain (a preset), and that a QEMU link's image exists.
+/// firmware runs the scenario's brain (a preset), and that a QEMU link's image is one
+/// ([`host_sim::link::check_image`], as the link checks it when it opens).
 fn check_link(link: &LinkSpec, s: &Scenario) -> Result<(), LinkError> {
     if *link != LinkSpec::InProcess {
         host_sim::sim::checked_preset(s)?;
     }
-    match link_image(link, s) {
-        Some(image) if !image.is_file() => Err(LinkError::NoImage(image)),
-        _ => Ok(()),
-    }
+    link_image(link, s).map_or(Ok(()), |image| host_sim::link::check_image(&image))
 }
 
 /// The output directory of a command, made before its work so that a bad `--out` fails at

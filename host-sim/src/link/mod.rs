@@ -38,7 +38,7 @@ use hil_protocol::{
 use serde::Serialize;
 
 pub use fault::{FaultConfig, FaultCounts, FaultKind, FaultyTransport};
-pub use qemu::{QemuLink, QemuMachine, bsn_image, default_image, stm32f405_image};
+pub use qemu::{QemuLink, QemuMachine, bsn_image, check_image, default_image, stm32f405_image};
 
 /// What can go wrong on a link, named, each with what to do about it.
 #[derive(Debug, thiserror::Error)]

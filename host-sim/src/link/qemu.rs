@@ -73,6 +73,16 @@ impl QemuMachine {
     }
 }
 
+/// Checks that `image` is a file QEMU can run as the firmware: it exists, and is an ARM ELF
+/// executable ([`check_arm_elf`]). [`QemuLink`] checks it before it starts QEMU; a command
+/// can check it before any other work.
+pub fn check_image(image: &Path) -> Result<(), LinkError> {
+    if !image.is_file() {
+        return Err(LinkError::NoImage(image.to_path_buf()));
+    }
+    check_arm_elf(image)
+}
+
 /// Checks that `image` starts as a 32-bit little-endian ARM ELF file does (its identification
 /// bytes and `e_machine`): QEMU runs anything it is given as a kernel, and a file that is not
 /// a firmware image leaves it spinning and the link waiting for a handshake that never comes.
@@ -194,10 +204,7 @@ impl<T: std::io::Read + std::io::Write + Send> QemuLink<T> {
         firmware_log: Option<&Path>,
         wrap: impl FnOnce(UnixStream) -> T,
     ) -> Result<QemuLink<T>, LinkError> {
-        if !image.is_file() {
-            return Err(LinkError::NoImage(image.to_path_buf()));
-        }
-        check_arm_elf(image)?;
+        check_image(image)?;
         let stdout = match firmware_log {
             Some(path) => Stdio::from(std::fs::File::create(path)?),
             None => Stdio::null(),
