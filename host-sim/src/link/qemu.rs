@@ -74,8 +74,8 @@ impl QemuMachine {
 }
 
 /// Checks that `image` is a file QEMU can run as the firmware: it exists, and is an ARM ELF
-/// executable ([`check_arm_elf`]). [`QemuLink`] checks it before it starts QEMU; a command
-/// can check it before any other work.
+/// executable (its identification bytes and `e_machine`). [`QemuLink`] checks it before it
+/// starts QEMU; a command can check it before any other work.
 pub fn check_image(image: &Path) -> Result<(), LinkError> {
     if !image.is_file() {
         return Err(LinkError::NoImage(image.to_path_buf()));
