@@ -43,6 +43,11 @@ pub enum BehaviorKind {
 
 /// Exploration parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct ExploreConfig {
     /// Length of the first run, mm [R: 1000].
     pub first_run_mm: u16,
@@ -50,7 +55,11 @@ pub struct ExploreConfig {
     pub run_increment_mm: u16,
     /// Longest run, mm [R: 6000].
     pub run_max_mm: u16,
-    /// Largest turn between two runs, binary angle [R: 120°].
+    /// Largest turn between two runs, binary angle [R: 120°]; `turn_max_deg` in files.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "turn_max_deg", with = "crate::config_serde::degrees")
+    )]
     pub turn_max: u16,
 }
 
@@ -72,6 +81,11 @@ impl Default for ExploreConfig {
 
 /// Motion parameters of all behaviors. Speeds respect the P3-AT's 0.6 m/s.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct MotionConfig {
     /// Longest drive in one robot step, mm [R: 1000].
     pub step_max_mm: u16,
@@ -94,13 +108,22 @@ pub struct MotionConfig {
     pub home_radius_mm: u16,
     /// Robot steps of homing that go round a danger met on the way [R: 4].
     pub detour_steps: u8,
-    /// How far off the home direction a detour heads, binary angle [R: 70°].
+    /// How far off the home direction a detour heads, binary angle [R: 70°];
+    /// `detour_angle_deg` in files.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "detour_angle_deg", with = "crate::config_serde::degrees")
+    )]
     pub detour_angle: u16,
     /// A front echo closer than this makes the robot avoid, mm [R: 600].
     pub avoid_mm: u16,
     /// Every drive stops this short of the nearest echo in its direction, mm [R: 400].
     pub clearance_mm: u16,
-    /// Turn of one avoidance step, binary angle [R: 60°].
+    /// Turn of one avoidance step, binary angle [R: 60°]; `avoid_turn_deg` in files.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "avoid_turn_deg", with = "crate::config_serde::degrees")
+    )]
     pub avoid_turn: u16,
     /// Half-width of the corridor a drive sweeps, mm [R: 320; the P3-AT is 505 mm wide].
     pub corridor_half_width_mm: u16,

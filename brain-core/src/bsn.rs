@@ -19,15 +19,22 @@ use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseDerived, SynapseParams}
 
 /// Parameters of a BSN with `N` drives and `N` behaviors.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct BsnConfig<const N: usize> {
     /// Neuron model of every BSN neuron [P: Izhikevich class I].
     pub neuron: NeuronConfig,
     /// Synapse time constant [P: 40 steps].
     pub synapse: SynapseConfig,
     /// `w[i][j]`: input neuron `i` (drive `i`) → WTA neuron `j` (behavior `j`) [P for N = 4].
+    #[cfg_attr(feature = "serde", serde(with = "crate::config_serde::matrix"))]
     pub w: [[f64; N]; N],
     /// `y[k][j]`: WTA neuron `k` → WTA neuron `j`; the diagonal is self-excitation [P: +3 on
     /// the diagonal, −3 elsewhere].
+    #[cfg_attr(feature = "serde", serde(with = "crate::config_serde::matrix"))]
     pub y: [[f64; N]; N],
     /// Input current of an input neuron per unit of drive level [R: 40].
     pub g_drive: f64,

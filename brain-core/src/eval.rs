@@ -12,10 +12,16 @@ use crate::scalar::Scalar;
 
 /// Parameters of the behavior evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct EvalConfig<const N: usize> {
     /// Magnitude of the bias current [R: 5].
     pub k_eval: f64,
     /// `serves[j]`: the drive behavior `j` serves [R: behavior `j` serves drive `j`].
+    #[cfg_attr(feature = "serde", serde(with = "crate::config_serde::array"))]
     pub serves: [usize; N],
 }
 

@@ -43,6 +43,11 @@ pub const FB_OBJECTS: usize = 8;
 
 /// How one feature is compared.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct FeatureSpec {
     /// Two values within this distance are the same value \[R\].
     pub tolerance: u16,
@@ -52,6 +57,11 @@ pub struct FeatureSpec {
 
 /// How a punishment event's increment is shared among the punished object's features.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, rename_all = "snake_case")
+)]
 pub enum FbCredit {
     /// Every feature gets the full increment.
     Uniform,
@@ -62,6 +72,11 @@ pub enum FbCredit {
 
 /// Fan-shaped-body parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct FbConfig {
     /// Matching of each feature, in [`VisualFeatures::to_array`] order [R: hue ±20°,
     /// orientation ±15°, size ±25 cm², centre of gravity ±60 mm, wideness ±60 mm, height

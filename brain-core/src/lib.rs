@@ -36,6 +36,8 @@
 pub mod behavior;
 pub mod brain;
 pub mod bsn;
+#[cfg(feature = "serde")]
+pub mod config_serde;
 pub mod const_math;
 pub mod digest;
 pub mod eb;

@@ -35,6 +35,11 @@ pub const APPROACH: usize = 1;
 
 /// Parameters of the mushroom-body network.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct MbConfig {
     /// Neuron model of every MB neuron [P: Izhikevich class I].
     pub neuron: NeuronConfig,
@@ -100,6 +105,11 @@ impl Default for MbConfig {
 
 /// Which postsynaptic activity may potentiate the plastic synapses.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, rename_all = "snake_case")
+)]
 pub enum LtpGate {
     /// Plain pair-based STDP: every post spike potentiates.
     Always,

@@ -14,6 +14,11 @@ use crate::scalar::{Coef, Scalar};
 
 /// Parameters of an Izhikevich neuron, in Izhikevich's units (mV, ms-like time units).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct NeuronConfig {
     /// Recovery time scale `a` [R: Izhikevich's class-1 value 0.02].
     pub a: f64,

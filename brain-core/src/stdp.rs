@@ -21,6 +21,11 @@ use crate::scalar::{Coef, Scalar};
 
 /// STDP and decay parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct StdpConfig {
     /// Potentiation amplitude A₊ [R: 0.8, see docs/decisions/0003].
     pub a_plus: f64,

@@ -11,6 +11,11 @@ use crate::scalar::{Coef, Scalar};
 
 /// Synapse parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct SynapseConfig {
     /// Time constant τ_s in network steps [P: 800 ms at 20 ms per step = 40 steps].
     pub tau: f64,
