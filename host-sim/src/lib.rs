@@ -8,6 +8,7 @@
 //! |---|---|
 //! | [`scenario`] | scenario files (TOML) and their validation |
 //! | [`world`] | arena, P3-AT physics, sonar, odometry error, virtual sensors, battery |
+//! | [`model`] | the model's parameters in scenario files (`[brain.mb]`, `[brain.motion]`, …) |
 //! | [`sim`] | one episode: sense, step the brain, act, record |
 //! | [`robot`] | the robot an episode drives: the internal world or one over ARCOS |
 //! | [`arcos_server`] | the world served over ARCOS (`host-sim serve`), as MobileSim does |
@@ -30,6 +31,7 @@ pub mod batch;
 pub mod figures;
 pub mod firmware_log;
 pub mod link;
+pub mod model;
 pub mod neuron_trace;
 pub mod outcomes;
 pub mod output;

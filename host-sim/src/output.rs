@@ -126,12 +126,25 @@ pub fn write_run(
     let path = dir.join("config.toml");
     let mut resolved = scenario.clone();
     resolved.seed = opts.seed;
+    // Every model parameter with the value the brain used (crate::model).
+    let tables = crate::sim::model_tables(scenario).map_err(|e| fail(&path, e))?;
+    for (name, table) in tables {
+        let slot = match name {
+            "mb" => &mut resolved.brain.mb,
+            "bsn" => &mut resolved.brain.bsn,
+            "eval" => &mut resolved.brain.eval,
+            "fb" => &mut resolved.brain.fb,
+            _ => &mut resolved.brain.motion,
+        };
+        *slot = Some(table);
+    }
     let mut text = format!(
-        "# Resolved scenario of this run: arithmetic = \"{}\", seed = {}.\n",
+        "# Resolved scenario of this run: arithmetic = \"{}\", seed = {}.\n\
+         # The [brain.*] tables list every model parameter with the value the brain used.\n",
         opts.arith.name(),
         opts.seed
     );
-    text += &toml::to_string_pretty(&resolved).map_err(|e| fail(&path, e))?;
+    text += &toml::to_string(&resolved).map_err(|e| fail(&path, e))?;
     fs::write(&path, text).map_err(|e| fail(&path, e))?;
     files.push(path);
 

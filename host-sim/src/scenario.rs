@@ -1,7 +1,9 @@
 //! Scenario files (TOML): arena, objects, robot, sensors, brain overrides, run length.
 //!
 //! Unknown fields are errors (`deny_unknown_fields`), and so are impossible values; every
-//! error names the file and the field.
+//! error names the file and the field. The model's parameters (`[brain.mb]`, `[brain.bsn]`,
+//! `[brain.eval]`, `[brain.fb]`, `[brain.motion]`) are laid over the experiment's preset by
+//! [`crate::model`].
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -250,6 +252,21 @@ pub struct BrainOverrides {
     /// target templates).
     #[serde(default)]
     pub targets: Vec<String>,
+    /// Fields of the mushroom bodies' `MbConfig` (see [`crate::model`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mb: Option<toml::Table>,
+    /// Fields of the Behavior Selection Network's `BsnConfig`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bsn: Option<toml::Table>,
+    /// Fields of the behavior evaluation's `EvalConfig`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval: Option<toml::Table>,
+    /// Fields of the fan-shaped body's `FbConfig`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fb: Option<toml::Table>,
+    /// Fields of the behaviors' `MotionConfig` (exploration under `explore`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<toml::Table>,
 }
 
 /// What an object does when the robot comes near.
@@ -582,6 +599,9 @@ impl Scenario {
         if self.brain.targets.len() > 4 {
             return Err("field `brain.targets`: the brain remembers at most 4 targets".into());
         }
+        // The model's parameters, laid over the preset (after the targets: the brain
+        // configuration uses them).
+        crate::sim::try_brain_config(self)?;
         for (i, w) in self.figures.watch_pv.iter().enumerate() {
             if Scenario::feature_index(&w.feature).is_none() {
                 return Err(format!(

@@ -97,18 +97,45 @@ fn link_only(e: RunError) -> LinkError {
 }
 
 /// The brain configuration a scenario asks for (preset plus overrides).
+///
+/// [`Scenario::parse`] refuses a scenario whose `[brain]` tables do not fit the model
+/// ([`try_brain_config`]); given one built otherwise, this panics with the reason.
 pub fn brain_config_2(s: &Scenario) -> BrainConfig<2> {
+    try_brain_config_2(s).unwrap_or_else(|e| panic!("{e} (a scenario file gets this error)"))
+}
+
+/// [`brain_config_2`], or why the scenario's `[brain]` tables do not fit the model.
+pub fn try_brain_config_2(s: &Scenario) -> Result<BrainConfig<2>, String> {
     let mut cfg = match s.experiment {
         Experiment::Mb => BrainConfig::olfactory(),
         Experiment::FbColor | Experiment::FbShape => BrainConfig::visual(),
         Experiment::EbRandom | Experiment::EbHoming => BrainConfig::ellipsoid(),
         Experiment::Rescue | Experiment::Bsn => BrainConfig::rescue(),
     };
+    crate::model::apply(&mut cfg, &s.brain)?;
     if let Some(c) = s.brain.curiosity {
         cfg.drives[0] = brain_core::DriveSource::Constant(c);
     }
-    apply_common(s, &mut cfg.pb, &mut cfg.motion, &mut cfg.targets);
-    cfg
+    apply_common(s, &mut cfg.pb, &mut cfg.motion, &mut cfg.targets)?;
+    Ok(cfg)
+}
+
+/// Checks that the scenario's brain can be built: the brain configuration of its experiment
+/// ([`try_bsn_config`] or [`try_brain_config_2`]), discarded.
+pub fn try_brain_config(s: &Scenario) -> Result<(), String> {
+    match s.experiment {
+        Experiment::Bsn => try_bsn_config(s).map(drop),
+        _ => try_brain_config_2(s).map(drop),
+    }
+}
+
+/// The model's five sections with the values the scenario's brain uses (for a resolved
+/// config.toml; see [`crate::model`]).
+pub fn model_tables(s: &Scenario) -> Result<[(&'static str, toml::Table); 5], String> {
+    Ok(match s.experiment {
+        Experiment::Bsn => crate::model::tables(&try_bsn_config(s)?),
+        _ => crate::model::tables(&try_brain_config_2(s)?),
+    })
 }
 
 fn apply_common(
@@ -116,12 +143,28 @@ fn apply_common(
     pb: &mut brain_core::PbConfig,
     motion: &mut brain_core::MotionConfig,
     targets: &mut brain_core::brain::TargetConfig,
-) {
+) -> Result<(), String> {
     if let Some(v) = s.brain.vision_range_m {
         pb.range_mm = (v * 1000.0).round().min(u16::MAX as f64) as u16;
     }
     if let Some(h) = s.brain.home_radius_m {
-        motion.home_radius_mm = (h * 1000.0).round().min(u16::MAX as f64) as u16;
+        let mm = (h * 1000.0).round().min(u16::MAX as f64) as u16;
+        // `[brain.motion] home_radius_mm` says the same thing: both may be given if they agree
+        // (a resolved config.toml lists both).
+        let table = s
+            .brain
+            .motion
+            .as_ref()
+            .and_then(|t| t.get("home_radius_mm"));
+        if let Some(v) = table
+            && v.as_integer() != Some(i64::from(mm))
+        {
+            return Err(format!(
+                "field `brain.home_radius_m`: {h} m disagrees with `brain.motion.home_radius_mm` \
+                 ({v}); set one of them"
+            ));
+        }
+        motion.home_radius_mm = mm;
     }
     if !s.brain.targets.is_empty() {
         targets.templates.clear();
@@ -137,6 +180,7 @@ fn apply_common(
             }
         }
     }
+    Ok(())
 }
 
 /// Runs one episode of a scenario, the brain in-process.
@@ -280,10 +324,18 @@ pub fn run_on_robot(
 }
 
 /// The four-drive test brain with the scenario's overrides.
+///
+/// Like [`brain_config_2`], this panics on a scenario that [`Scenario::parse`] refuses.
 pub fn bsn_config(s: &Scenario) -> BrainConfig<4> {
+    try_bsn_config(s).unwrap_or_else(|e| panic!("{e} (a scenario file gets this error)"))
+}
+
+/// [`bsn_config`], or why the scenario's `[brain]` tables do not fit the model.
+pub fn try_bsn_config(s: &Scenario) -> Result<BrainConfig<4>, String> {
     let mut cfg = BrainConfig::bsn_test();
-    apply_common(s, &mut cfg.pb, &mut cfg.motion, &mut cfg.targets);
-    cfg
+    crate::model::apply(&mut cfg, &s.brain)?;
+    apply_common(s, &mut cfg.pb, &mut cfg.motion, &mut cfg.targets)?;
+    Ok(cfg)
 }
 
 /// Records network steps through the brain's observer hook.

@@ -353,6 +353,21 @@ fn scenario_errors_name_the_field_and_the_file() {
             ),
             "lies inside `arena.boxes[0]`",
         ),
+        // The model's parameters (host_sim::model).
+        (
+            format!("{ARENA}\n[brain.mb]\ng_inn = 60.0\n"),
+            "field `brain.mb.g_inn`: unknown",
+        ),
+        (
+            format!("{ARENA}\n[brain.mb.stdp]\ntau_plus = 0.0\n"),
+            "field `brain.mb.stdp.tau_plus`",
+        ),
+        (
+            format!(
+                "{ARENA}\n[brain]\nhome_radius_m = 0.6\n[brain.motion]\nhome_radius_mm = 500\n"
+            ),
+            "disagrees with `brain.motion.home_radius_mm`",
+        ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
         let path = dir.join(format!("case{i}.toml"));
