@@ -8,10 +8,20 @@ use crate::io::{Detection, SensorFrame};
 
 /// Protocerebral-bridge parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct PbConfig {
     /// Visual range, mm [P: 4 m in the FB test, 2.5 m in the rescue run].
     pub range_mm: u16,
-    /// Half-width of the attractive frontal sector, binary angle [R: 90° = 16384].
+    /// Half-width of the attractive frontal sector, binary angle [R: 90° = 16384];
+    /// `front_half_angle_deg` in files.
+    #[cfg_attr(
+        feature = "serde",
+        serde(rename = "front_half_angle_deg", with = "crate::config_serde::degrees")
+    )]
     pub front_half_angle: u16,
 }
 

@@ -1,6 +1,7 @@
 //! The model's parameters in scenario files: `[brain.mb]`, `[brain.bsn]`, `[brain.eval]`,
-//! `[brain.fb]` and `[brain.motion]` set any field of the brain preset's `MbConfig`,
-//! `BsnConfig`, `EvalConfig`, `FbConfig` and `MotionConfig` (brain-core's config structs,
+//! `[brain.pb]`, `[brain.fb]` and `[brain.motion]` set any field of the brain preset's
+//! `MbConfig`, `BsnConfig`, `EvalConfig`, `PbConfig`, `FbConfig` and `MotionConfig`
+//! (brain-core's config structs,
 //! with their names and units; angles in degrees, as `…_deg`). A field left out keeps the
 //! preset's value, so a scenario names only what it changes:
 //!
@@ -12,7 +13,7 @@
 //! turn_max_deg = 90.0   # largest turn between two exploration runs
 //! ```
 //!
-//! A run's config.toml lists every field of the five sections with the value the brain used,
+//! A run's config.toml lists every field of the six sections with the value the brain used,
 //! so it documents the whole model and runs again as a scenario. Unknown fields, values of
 //! the wrong kind and values the model cannot use are errors that name the field. The
 //! firmware builds only its presets: a scenario that changes the model runs in-process
@@ -24,9 +25,6 @@ use serde::de::DeserializeOwned;
 use toml::{Table, Value};
 
 use crate::scenario::BrainOverrides;
-
-/// The sections, as they are named under `[brain]`.
-pub const SECTIONS: [&str; 5] = ["mb", "bsn", "eval", "fb", "motion"];
 
 /// The largest magnitude of a parameter: 16.16 fixed point holds up to ±32768.
 pub const MAX_MAGNITUDE: f64 = 32767.0;
@@ -43,17 +41,19 @@ pub fn apply<const N: usize>(cfg: &mut BrainConfig<N>, b: &BrainOverrides) -> Re
     cfg.mb = overlay(&cfg.mb, b.mb.as_ref(), "brain.mb")?;
     cfg.bsn = overlay(&cfg.bsn, b.bsn.as_ref(), "brain.bsn")?;
     cfg.eval = overlay(&cfg.eval, b.eval.as_ref(), "brain.eval")?;
+    cfg.pb = overlay(&cfg.pb, b.pb.as_ref(), "brain.pb")?;
     cfg.fb = overlay(&cfg.fb, b.fb.as_ref(), "brain.fb")?;
     cfg.motion = overlay(&cfg.motion, b.motion.as_ref(), "brain.motion")?;
     check(cfg)
 }
 
-/// The five sections of `cfg` as the tables a resolved config.toml lists.
-pub fn tables<const N: usize>(cfg: &BrainConfig<N>) -> [(&'static str, Table); 5] {
+/// The six sections of `cfg` as the tables a resolved config.toml lists.
+pub fn tables<const N: usize>(cfg: &BrainConfig<N>) -> [(&'static str, Table); 6] {
     [
         ("mb", table_of(&cfg.mb)),
         ("bsn", table_of(&cfg.bsn)),
         ("eval", table_of(&cfg.eval)),
+        ("pb", table_of(&cfg.pb)),
         ("fb", table_of(&cfg.fb)),
         ("motion", table_of(&cfg.motion)),
     ]
@@ -305,6 +305,7 @@ fn check<const N: usize>(cfg: &BrainConfig<N>) -> Result<(), String> {
             fb.punished_from
         ));
     }
+    count("brain.pb.range_mm", cfg.pb.range_mm.into(), u16::MAX.into())?;
     let m = &cfg.motion;
     for (field, v) in [
         ("step_max_mm", m.step_max_mm),
@@ -381,6 +382,8 @@ mod tests {
             cfg.mb.ltp_gate,
             brain_core::mb::LtpGate::Reinforcement { threshold: 0.3 }
         );
+        let cfg = applied("[pb]\nfront_half_angle_deg = 60.0\n").expect("valid");
+        assert_eq!(cfg.pb.front_half_angle, 10923);
         let cfg = applied("[fb]\ncredit = \"uniform\"\n").expect("valid");
         assert_eq!(cfg.fb.credit, brain_core::fb::FbCredit::Uniform);
     }

@@ -133,6 +133,7 @@ pub fn write_run(
             "mb" => &mut resolved.brain.mb,
             "bsn" => &mut resolved.brain.bsn,
             "eval" => &mut resolved.brain.eval,
+            "pb" => &mut resolved.brain.pb,
             "fb" => &mut resolved.brain.fb,
             _ => &mut resolved.brain.motion,
         };

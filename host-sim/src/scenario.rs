@@ -2,8 +2,8 @@
 //!
 //! Unknown fields are errors (`deny_unknown_fields`), and so are impossible values; every
 //! error names the file and the field. The model's parameters (`[brain.mb]`, `[brain.bsn]`,
-//! `[brain.eval]`, `[brain.fb]`, `[brain.motion]`) are laid over the experiment's preset by
-//! [`crate::model`].
+//! `[brain.eval]`, `[brain.pb]`, `[brain.fb]`, `[brain.motion]`) are laid over the
+//! experiment's preset by [`crate::model`].
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -261,6 +261,9 @@ pub struct BrainOverrides {
     /// Fields of the behavior evaluation's `EvalConfig`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eval: Option<toml::Table>,
+    /// Fields of the protocerebral bridge's `PbConfig`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pb: Option<toml::Table>,
     /// Fields of the fan-shaped body's `FbConfig`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fb: Option<toml::Table>,

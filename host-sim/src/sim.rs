@@ -129,9 +129,9 @@ pub fn try_brain_config(s: &Scenario) -> Result<(), String> {
     }
 }
 
-/// The model's five sections with the values the scenario's brain uses (for a resolved
+/// The model's six sections with the values the scenario's brain uses (for a resolved
 /// config.toml; see [`crate::model`]).
-pub fn model_tables(s: &Scenario) -> Result<[(&'static str, toml::Table); 5], String> {
+pub fn model_tables(s: &Scenario) -> Result<[(&'static str, toml::Table); 6], String> {
     Ok(match s.experiment {
         Experiment::Bsn => crate::model::tables(&try_bsn_config(s)?),
         _ => crate::model::tables(&try_brain_config_2(s)?),
@@ -144,27 +144,26 @@ fn apply_common(
     motion: &mut brain_core::MotionConfig,
     targets: &mut brain_core::brain::TargetConfig,
 ) -> Result<(), String> {
+    // `[brain.pb] range_mm` and `[brain.motion] home_radius_mm` say what these say: both
+    // may be given if they agree (a resolved config.toml lists both).
+    let agreed = |field: &str, m: f64, table: &Option<toml::Table>, key: &str| {
+        let mm = (m * 1000.0).round().min(u16::MAX as f64) as u16;
+        match table.as_ref().and_then(|t| t.get(key)) {
+            Some(v) if v.as_integer() != Some(i64::from(mm)) => {
+                let section = if key == "range_mm" { "pb" } else { "motion" };
+                Err(format!(
+                    "field `brain.{field}`: {m} m disagrees with `brain.{section}.{key}` ({v}); \
+                     set one of them"
+                ))
+            }
+            _ => Ok(mm),
+        }
+    };
     if let Some(v) = s.brain.vision_range_m {
-        pb.range_mm = (v * 1000.0).round().min(u16::MAX as f64) as u16;
+        pb.range_mm = agreed("vision_range_m", v, &s.brain.pb, "range_mm")?;
     }
     if let Some(h) = s.brain.home_radius_m {
-        let mm = (h * 1000.0).round().min(u16::MAX as f64) as u16;
-        // `[brain.motion] home_radius_mm` says the same thing: both may be given if they agree
-        // (a resolved config.toml lists both).
-        let table = s
-            .brain
-            .motion
-            .as_ref()
-            .and_then(|t| t.get("home_radius_mm"));
-        if let Some(v) = table
-            && v.as_integer() != Some(i64::from(mm))
-        {
-            return Err(format!(
-                "field `brain.home_radius_m`: {h} m disagrees with `brain.motion.home_radius_mm` \
-                 ({v}); set one of them"
-            ));
-        }
-        motion.home_radius_mm = mm;
+        motion.home_radius_mm = agreed("home_radius_m", h, &s.brain.motion, "home_radius_mm")?;
     }
     if !s.brain.targets.is_empty() {
         targets.templates.clear();

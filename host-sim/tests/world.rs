@@ -368,6 +368,10 @@ fn scenario_errors_name_the_field_and_the_file() {
             ),
             "disagrees with `brain.motion.home_radius_mm`",
         ),
+        (
+            format!("{ARENA}\n[brain]\nvision_range_m = 3.0\n[brain.pb]\nrange_mm = 4000\n"),
+            "disagrees with `brain.pb.range_mm`",
+        ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
         let path = dir.join(format!("case{i}.toml"));
