@@ -263,9 +263,7 @@ pub fn checked_preset(s: &Scenario) -> Result<Preset, LinkError> {
     if same_as_preset {
         Ok(p)
     } else {
-        Err(LinkError::Unexpected(format!(
-            "the scenario's [brain] overrides change the {p:?} preset; the firmware knows only the presets"
-        )))
+        Err(LinkError::NotAPreset(p))
     }
 }
 

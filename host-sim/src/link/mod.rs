@@ -103,6 +103,12 @@ pub enum LinkError {
     /// The option `--link` is malformed.
     #[error("{0}")]
     Spec(String),
+    /// The scenario's brain is not one of the firmware's presets.
+    #[error(
+        "the scenario changes the {0:?} preset (its [brain] overrides or model tables); the \
+         firmware knows only the presets: run it in-process, without --link"
+    )]
+    NotAPreset(Preset),
 }
 
 /// A brain behind a link: one robot step at a time, then the target report.
