@@ -18,7 +18,7 @@ use host_sim::batch::{MAX_SEEDS, run_batch, write_batch};
 use host_sim::link::{LinkError, LinkSpec};
 use host_sim::neuron_trace::{MAX_H, MAX_STEPS};
 use host_sim::output::{OutputError, create_output_dir, stale_outputs, write_run};
-use host_sim::scenario::Scenario;
+use host_sim::scenario::{Scenario, Setting};
 use host_sim::sim::{Arith, RunOptions, run};
 
 /// Software-in-the-loop simulator of the Pioneer P3-AT driven by the flybrain insect brain.
@@ -35,6 +35,11 @@ enum Command {
     Run {
         /// The scenario file (see `host-sim list`).
         scenario: PathBuf,
+        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
+        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
+        /// VALUE a TOML value; repeat for more. The run's config.toml lists the values used.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<Setting>,
         /// Output directory (created).
         #[arg(long)]
         out: PathBuf,
@@ -79,6 +84,11 @@ enum Command {
     Serve {
         /// The scenario file: arena, objects, robot.
         scenario: PathBuf,
+        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
+        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
+        /// VALUE a TOML value; repeat for more.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<Setting>,
         /// Address to listen on (port 0: any free port, printed).
         #[arg(long, default_value = "127.0.0.1:8101")]
         arcos: String,
@@ -96,6 +106,11 @@ enum Command {
     Batch {
         /// The scenario file.
         scenario: PathBuf,
+        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
+        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
+        /// VALUE a TOML value; repeat for more.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<Setting>,
         /// Seeds, inclusive: A..B (at most 1000000).
         #[arg(long, value_parser = parse_seeds)]
         seeds: (u64, u64),
@@ -123,6 +138,11 @@ enum Command {
         /// The scenarios directory.
         #[arg(long, default_value = "scenarios")]
         dir: PathBuf,
+        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
+        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
+        /// VALUE a TOML value; repeat for more. Applies to every scenario of the directory.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<Setting>,
         /// The brain's arithmetic.
         #[arg(long, value_enum, default_value = "fixed")]
         arith: Arith,
@@ -140,6 +160,11 @@ enum Command {
         /// The scenarios directory.
         #[arg(long, default_value = "scenarios")]
         dir: PathBuf,
+        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
+        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
+        /// VALUE a TOML value; repeat for more. Applies to every scenario of the directory.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<Setting>,
         /// Run every scenario for this many robot steps instead of its own count (the episode
         /// still ends when the robot is home and has reported); at least 1.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
@@ -182,6 +207,11 @@ enum Command {
     Throughput {
         /// The scenario file.
         scenario: PathBuf,
+        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
+        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
+        /// VALUE a TOML value; repeat for more.
+        #[arg(long = "set", value_name = "FIELD=VALUE")]
+        set: Vec<Setting>,
         /// Links to compare (repeat the option), as for `run --link`.
         #[arg(long = "link", value_parser = parse_link, default_values = ["inproc", "qemu"])]
         links: Vec<LinkSpec>,
@@ -275,6 +305,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
         Command::Run {
             scenario,
+            set,
             out,
             seed,
             arith,
@@ -283,7 +314,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             robot,
             time_scale,
         } => {
-            let s = Scenario::load(&scenario)?;
+            let s = Scenario::load_with(&scenario, &set)?;
             let opts = RunOptions {
                 seed: seed.unwrap_or(s.seed),
                 arith,
@@ -309,13 +340,14 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         }
         Command::Batch {
             scenario,
+            set,
             seeds,
             out,
             jobs,
             arith,
             link,
         } => {
-            let s = Scenario::load(&scenario)?;
+            let s = Scenario::load_with(&scenario, &set)?;
             check_link(&link, &s)?;
             let dir = OutDir::create(&out)?;
             let batch = || -> Result<_, Box<dyn std::error::Error>> {
@@ -349,6 +381,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         Command::Accuracy {
             seeds,
             dir,
+            set,
             robot_steps,
             out,
         } => {
@@ -356,7 +389,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             // Every scenario read and the output directory made before the long work.
             let scenarios = scenario_files(&dir)?
                 .iter()
-                .map(|path| Scenario::load(path))
+                .map(|path| Scenario::load_with(path, &set))
                 .collect::<Result<Vec<_>, _>>()?;
             let out_dir = OutDir::create(&out)?;
             let mut all = Vec::new();
@@ -417,11 +450,12 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         }
         Command::Throughput {
             scenario,
+            set,
             links,
             episodes,
             out,
         } => {
-            let s = Scenario::load(&scenario)?;
+            let s = Scenario::load_with(&scenario, &set)?;
             for spec in &links {
                 check_link(spec, &s)?;
             }
@@ -448,6 +482,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         Command::Table {
             seeds,
             dir,
+            set,
             arith,
             jobs,
         } => {
@@ -456,7 +491,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 "| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|",
             );
             for path in scenario_files(&dir)? {
-                let s = Scenario::load(&path)?;
+                let s = Scenario::load_with(&path, &set)?;
                 let (_, report) = run_batch(
                     &s,
                     seeds.0,
@@ -496,11 +531,12 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         }
         Command::Serve {
             scenario,
+            set,
             arcos,
             time_scale,
             seed,
             sessions,
-        } => serve(&scenario, &arcos, time_scale, seed, sessions),
+        } => serve(&scenario, &set, &arcos, time_scale, seed, sessions),
     }
 }
 
@@ -680,13 +716,14 @@ fn run_on_arcos(
 /// `host-sim serve`: the scenario's world over ARCOS until killed (or `--sessions` done).
 fn serve(
     scenario: &Path,
+    settings: &[Setting],
     addr: &str,
     time_scale: f64,
     seed: Option<u64>,
     sessions: Option<usize>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     use host_sim::arcos_server::{ArcosServer, ServerOptions};
-    let s = Scenario::load(scenario)?;
+    let s = Scenario::load_with(scenario, settings)?;
     let opts = ServerOptions {
         time_scale,
         seed: seed.unwrap_or(s.seed),

@@ -238,6 +238,119 @@ impl Default for Sensors {
     }
 }
 
+/// One field of a scenario given on the command line: `--set FIELD=VALUE`, where FIELD is the
+/// field's dotted path in the file (`robot.battery_per_step`, `brain.mb.stdp.a_plus`; a
+/// number picks an entry of a list: `objects.0.x_m`) and VALUE a TOML value (`0.9`, `[1, 2]`,
+/// `"always"`; a word that is not a TOML value is taken as a string: `always`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setting {
+    /// The field's path, one name (or list index) per part.
+    pub path: Vec<String>,
+    /// The value.
+    pub value: toml::Value,
+    /// As given, for messages.
+    text: String,
+}
+
+impl std::str::FromStr for Setting {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Setting, String> {
+        let (field, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("{s:?} is not FIELD=VALUE (e.g. brain.mb.stdp.a_plus=1.0)"))?;
+        let path: Vec<String> = field
+            .trim()
+            .split('.')
+            .map(|p| p.trim().to_string())
+            .collect();
+        if path.iter().any(String::is_empty) {
+            return Err(format!(
+                "{field:?} is not a field path (names joined by dots)"
+            ));
+        }
+        let value = value.trim();
+        let value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        Ok(Setting {
+            path,
+            value,
+            text: s.to_string(),
+        })
+    }
+}
+
+impl fmt::Display for Setting {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+impl Setting {
+    /// Puts the value at the path into a scenario's table: tables on the way are made if
+    /// missing, list entries must exist.
+    fn apply(&self, table: &mut toml::Table) -> Result<(), String> {
+        let (last, parents) = self.path.split_last().ok_or("an empty field path")?;
+        let mut here = table;
+        let mut walked = String::new();
+        for part in parents {
+            if !walked.is_empty() {
+                walked.push('.');
+            }
+            walked += part;
+            let next = here
+                .entry(part.clone())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            here = match next {
+                toml::Value::Table(t) => t,
+                toml::Value::Array(list) => {
+                    let n = list.len();
+                    // The next part is an index into the list.
+                    return self.apply_in_list(list, n, &walked);
+                }
+                _ => return Err(format!("`{walked}` is a value, not a table")),
+            };
+        }
+        here.insert(last.clone(), self.value.clone());
+        Ok(())
+    }
+
+    /// The rest of [`apply`](Self::apply) from a list at `walked` (its index comes next).
+    fn apply_in_list(
+        &self,
+        list: &mut [toml::Value],
+        n: usize,
+        walked: &str,
+    ) -> Result<(), String> {
+        let depth = walked.split('.').count();
+        let index = &self.path[depth];
+        let i: usize = index.parse().map_err(|_| {
+            format!("`{walked}` is a list: the next part is an index, not `{index}`")
+        })?;
+        let entry = list.get_mut(i).ok_or_else(|| match n {
+            0 => format!("`{walked}` is an empty list, it has no entry {i}"),
+            _ => format!("`{walked}` has {n} entries, 0 to {}: not {i}", n - 1),
+        })?;
+        let rest = &self.path[depth + 1..];
+        if rest.is_empty() {
+            *entry = self.value.clone();
+            return Ok(());
+        }
+        match entry {
+            toml::Value::Table(t) => Setting {
+                path: rest.to_vec(),
+                value: self.value.clone(),
+                text: self.text.clone(),
+            }
+            .apply(t)
+            .map_err(|e| format!("in `{walked}.{i}`: {e}")),
+            _ => Err(format!("`{walked}.{i}` is a value, not a table")),
+        }
+    }
+}
+
 /// Overrides of the brain preset (absent = the preset's value).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -420,6 +533,39 @@ impl Scenario {
     pub fn parse(text: &str) -> Result<Scenario, String> {
         let s: Scenario = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
         s.validate()?;
+        Ok(s)
+    }
+
+    /// [`load`](Self::load) with fields replaced from the command line (`--set FIELD=VALUE`,
+    /// applied in order). The file is checked as it is first, so that its own errors point
+    /// into it; then with the settings, whose errors name the setting.
+    pub fn load_with(path: &Path, settings: &[Setting]) -> Result<Scenario, ScenarioError> {
+        let s = Scenario::load(path)?;
+        if settings.is_empty() {
+            return Ok(s);
+        }
+        let err = |message: String| ScenarioError {
+            file: path.to_path_buf(),
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+        let mut table: toml::Table = text.parse().map_err(|e| err(format!("{e}")))?;
+        for set in settings {
+            set.apply(&mut table)
+                .map_err(|e| err(format!("--set {set}: {e}")))?;
+        }
+        let given = settings
+            .iter()
+            .map(|s| format!("--set {s}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let s: Scenario = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| {
+                err(format!("with {given}: {}", e.message().trim_end()))
+            })?;
+        s.validate()
+            .map_err(|e| err(format!("with {given}: {e}")))?;
         Ok(s)
     }
 

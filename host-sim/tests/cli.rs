@@ -308,3 +308,90 @@ fn zero_robot_steps_or_episodes_are_refused_by_name() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn a_field_set_on_the_command_line_reaches_the_run_and_its_config_toml() {
+    let rescue = scenario("rescue");
+    let out = temp("set");
+    let ok = host_sim(&[
+        "run",
+        path_str(&rescue),
+        "--out",
+        path_str(&out),
+        "--no-neurons",
+        "--set",
+        "brain.motion.step_max_mm=400",
+        "--set",
+        "robot_steps=30",
+        "--set",
+        "brain.mb.ltp_gate=always",
+    ]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let config = std::fs::read_to_string(out.join("config.toml")).expect("config.toml");
+    for line in [
+        "step_max_mm = 400",
+        "robot_steps = 30",
+        "ltp_gate = \"always\"",
+    ] {
+        assert!(config.contains(line), "{line} not in config.toml");
+    }
+    // Every robot step of the episode kept to the shorter drive.
+    let steps = std::fs::read_to_string(out.join("steps.csv")).expect("steps.csv");
+    let mut rows = steps.lines();
+    let header: Vec<&str> = rows.next().expect("a header").split(',').collect();
+    let col = header
+        .iter()
+        .position(|&h| h == "forward_mm")
+        .expect("forward_mm");
+    let forward: Vec<i32> = rows
+        .map(|r| {
+            r.split(',')
+                .nth(col)
+                .expect("a column")
+                .parse()
+                .expect("mm")
+        })
+        .collect();
+    assert_eq!(forward.len(), 30);
+    assert!(forward.iter().all(|f| f.abs() <= 400), "{forward:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_field_set_wrongly_is_named_and_nothing_is_written() {
+    let rescue = scenario("rescue");
+    let out = temp("set-bad");
+    for (set, words) in [
+        (
+            "brain.mb.g_inn=3",
+            &["--set brain.mb.g_inn=3", "`brain.mb.g_inn`: unknown"][..],
+        ),
+        (
+            "robot.wheels=4",
+            &["--set robot.wheels=4", "unknown field `wheels`"],
+        ),
+        (
+            "objects.9.x_m=1",
+            &["`objects` has 7 entries, 0 to 6: not 9"],
+        ),
+        (
+            "robot_steps.a=1",
+            &["`robot_steps` is a value, not a table"],
+        ),
+        ("robot_steps=0", &["field `robot_steps`"]),
+        ("brain", &["is not FIELD=VALUE"]),
+    ] {
+        fails(
+            &[
+                "run",
+                path_str(&rescue),
+                "--out",
+                path_str(&out),
+                "--set",
+                set,
+            ],
+            words,
+        );
+        assert!(!out.exists(), "--set {set} left {}", out.display());
+    }
+}
