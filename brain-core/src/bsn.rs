@@ -212,7 +212,8 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     /// One network step under the given drive levels (each clamped to `[0, 1]`).
     pub fn step(&mut self, drives: &[S; N], observer: &mut impl Observer<S>) {
         let drive_currents = self.drive_currents(drives);
-        self.network_step(&drive_currents, observer);
+        let mut spikes = ([0; N], [0; N]);
+        self.network_step(&drive_currents, &mut spikes, observer);
     }
 
     /// The input neurons' currents from the drives, before the noise: `g_drive · drive`, the
@@ -221,16 +222,27 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         drives.map(|d| self.g_drive * d.clamp_to(S::ZERO, S::ONE))
     }
 
-    /// One network step with the input neurons' drive currents (the noise is added here).
-    fn network_step(&mut self, drive_currents: &[S; N], observer: &mut impl Observer<S>) {
+    /// One network step with the input neurons' drive currents (the noise is added here);
+    /// adds the input and WTA neurons' spikes to `spikes`.
+    fn network_step(
+        &mut self,
+        drive_currents: &[S; N],
+        spikes: &mut ([u16; N], [u16; N]),
+        observer: &mut impl Observer<S>,
+    ) {
         let s_in: [S; N] = core::array::from_fn(|k| self.input_syn[k].s);
         let s_wta: [S; N] = core::array::from_fn(|k| self.wta_syn[k].s);
         let p = &self.neuron;
-        for (i, n) in self.input.iter_mut().enumerate() {
-            let current = drive_currents[i] + self.noise.sample(self.noise_scale);
-            self.input_spiked[i] = n.step(p, current);
+        // Each neuron's synapse steps right after it: every current of this network step was
+        // taken from the activations above, before any synapse moved.
+        for (i, &drive_current) in drive_currents.iter().enumerate() {
+            let current = drive_current + self.noise.sample(self.noise_scale);
+            let spiked = self.input[i].step(p, current);
+            self.input_spiked[i] = spiked;
+            self.input_syn[i].step(&self.synapse, spiked);
+            spikes.0[i] = spikes.0[i].saturating_add(u16::from(spiked));
         }
-        for (j, n) in self.wta.iter_mut().enumerate() {
+        for j in 0..N {
             let mut current = self.bias[j];
             for (w_i, &s) in self.w.iter().zip(&s_in) {
                 current += w_i[j] * s;
@@ -238,16 +250,11 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             for (y_k, &s) in self.y.iter().zip(&s_wta) {
                 current += y_k[j] * s;
             }
-            self.wta_spiked[j] = n.step(p, current);
-        }
-        for (syn, &spiked) in self.input_syn.iter_mut().zip(&self.input_spiked) {
-            syn.step(&self.synapse, spiked);
-        }
-        for (syn, &spiked) in self.wta_syn.iter_mut().zip(&self.wta_spiked) {
-            syn.step(&self.synapse, spiked);
-        }
-        for (count, &spiked) in self.window_counts.iter_mut().zip(&self.wta_spiked) {
-            *count = count.saturating_add(u16::from(spiked));
+            let spiked = self.wta[j].step(p, current);
+            self.wta_spiked[j] = spiked;
+            self.wta_syn[j].step(&self.synapse, spiked);
+            self.window_counts[j] = self.window_counts[j].saturating_add(u16::from(spiked));
+            spikes.1[j] = spikes.1[j].saturating_add(u16::from(spiked));
         }
         self.window_step += 1;
         if self.window_step >= self.window {
@@ -275,22 +282,17 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
 
     /// Runs one robot step (`steps_per_robot_step` network steps) with the drives held.
     pub fn robot_step(&mut self, drives: &[S; N], observer: &mut impl Observer<S>) -> BsnOutput<N> {
-        let mut out = BsnOutput {
-            winner: None,
-            input_spikes: [0; N],
-            wta_spikes: [0; N],
-        };
         // The drives are held for the robot step, and so are their currents.
         let drive_currents = self.drive_currents(drives);
+        let mut spikes = ([0; N], [0; N]);
         for _ in 0..self.steps_per_robot_step {
-            self.network_step(&drive_currents, observer);
-            for (c, &s) in out.input_spikes.iter_mut().zip(&self.input_spiked) {
-                *c = c.saturating_add(u16::from(s));
-            }
-            for (c, &s) in out.wta_spikes.iter_mut().zip(&self.wta_spiked) {
-                *c = c.saturating_add(u16::from(s));
-            }
+            self.network_step(&drive_currents, &mut spikes, observer);
         }
+        let mut out = BsnOutput {
+            winner: None,
+            input_spikes: spikes.0,
+            wta_spikes: spikes.1,
+        };
         out.winner = self.winner;
         out
     }

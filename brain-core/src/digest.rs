@@ -7,12 +7,17 @@ pub struct Digest(u64);
 
 const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const PRIME: u64 = 0x0000_0100_0000_01b3;
-/// `PRIME⁴` (mod 2⁶⁴): FNV-1a over four zero bytes is this one multiplication, since a zero
-/// byte's XOR changes nothing.
-const PRIME_4: u64 = PRIME
-    .wrapping_mul(PRIME)
-    .wrapping_mul(PRIME)
-    .wrapping_mul(PRIME);
+/// `PRIME^k` (mod 2⁶⁴) for k = 0 to 8: FNV-1a over k zero bytes is one multiplication by
+/// `PRIME^k`, since a zero byte's XOR changes nothing.
+const PRIME_POW: [u64; 9] = {
+    let mut p = [1u64; 9];
+    let mut k = 1;
+    while k < 9 {
+        p[k] = p[k - 1].wrapping_mul(PRIME);
+        k += 1;
+    }
+    p
+};
 
 impl Default for Digest {
     fn default() -> Self {
@@ -32,18 +37,17 @@ impl Digest {
         // The little-endian bytes of `w`, lowest first, by shifting (`to_le_bytes` would be
         // the same bytes through an array iterator, a call per byte on a Cortex-M at
         // `opt-level = "z"`).
-        // Most words are 32-bit values (fixed-point state): their four zero high bytes are
-        // one multiplication by PRIME⁴, the same digest in a quarter of the work.
-        let upper_zero = w >> 32 == 0;
+        // Most words are small: 32-bit fixed-point values, counts, zeros. Their zero high
+        // bytes are one multiplication by a power of PRIME, the same digest for less work
+        // (a zero word is one multiplication instead of eight).
+        let bytes = (71 - w.leading_zeros() as usize) / 8;
         let mut rest = w;
-        for _ in 0..if upper_zero { 4 } else { 8 } {
+        for _ in 0..bytes {
             self.0 ^= rest & 0xff;
             self.0 = self.0.wrapping_mul(PRIME);
             rest >>= 8;
         }
-        if upper_zero {
-            self.0 = self.0.wrapping_mul(PRIME_4);
-        }
+        self.0 = self.0.wrapping_mul(PRIME_POW[8 - bytes]);
     }
 
     /// The digest value.
@@ -84,18 +88,21 @@ mod tests {
     }
 
     #[test]
-    fn the_short_way_for_32_bit_words_is_fnv_1a() {
+    fn the_short_way_for_small_words_is_fnv_1a() {
         let (mut fast, mut plain) = (Digest::new(), OFFSET);
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         for k in 0..10_000u64 {
             x ^= x << 13;
             x ^= x >> 7;
             x ^= x << 17;
-            // 32-bit values (as fixed point gives), full words, and the edges between.
-            let w = match k % 4 {
+            // Words of every length in bytes (0 to 8 significant bytes), 32-bit values (as
+            // fixed point gives), full words, and the edges between.
+            let w = match k % 6 {
                 0 => x >> 32,
                 1 => x,
                 2 => (k % 3) << 32,
+                3 => x >> (8 * (k % 9)).min(63),
+                4 => (1u64 << (k % 64)) - (k & 1),
                 _ => u64::from(u32::MAX) - (k & 1),
             };
             fast.word(w);

@@ -338,15 +338,13 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         let mut out = MbOutput::<O>::default();
         let mut rest = AtRest::<O>::default();
         for _ in 0..self.steps_per_robot_step {
-            self.network_step(&odor_current, punishment_current, reward_current, &mut rest);
-            for (count, &spiked) in out.odor_spikes.iter_mut().zip(&self.odor_spiked) {
-                *count = count.saturating_add(u16::from(spiked));
-            }
-            let [p, r, e, a] = self.other_spiked;
-            out.punishment_spikes = out.punishment_spikes.saturating_add(u16::from(p));
-            out.reward_spikes = out.reward_spikes.saturating_add(u16::from(r));
-            out.escape_spikes = out.escape_spikes.saturating_add(u16::from(e));
-            out.approach_spikes = out.approach_spikes.saturating_add(u16::from(a));
+            self.network_step(
+                &odor_current,
+                punishment_current,
+                reward_current,
+                &mut rest,
+                &mut out,
+            );
             observer.mb_step(self);
         }
         out.reaction = self.read_out(out.escape_spikes, out.approach_spikes);
@@ -364,13 +362,14 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
     }
 
     /// One network step with the given external currents of the sensory neurons (`rest`:
-    /// what is known to be at rest).
+    /// what is known to be at rest); adds its spikes to `out`'s counts.
     fn network_step(
         &mut self,
         odor_current: &[S; O],
         punishment_current: S,
         reward_current: S,
         rest: &mut AtRest<O>,
+        out: &mut MbOutput<O>,
     ) {
         // Synaptic currents from the activations left by the previous step (§3).
         let s_odor: [S; O] = core::array::from_fn(|k| self.odor_syn[k].s);
@@ -385,9 +384,14 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
             + self.w_inhibitory * s_esc
             + self.plastic.input(APPROACH, &s_odor);
 
-        let p = &self.neuron;
-        for (i, n) in self.odor.iter_mut().enumerate() {
-            self.odor_spiked[i] = n.step_unless_at_rest(p, odor_current[i], &mut rest.odor[i]);
+        let (p, sp) = (&self.neuron, &self.synapse);
+        // Each odor neuron's synapse steps right after it: the currents of this network step
+        // were taken from the activations above, before any synapse moved.
+        for (k, &current) in odor_current.iter().enumerate() {
+            let spiked = self.odor[k].step_unless_at_rest(p, current, &mut rest.odor[k]);
+            self.odor_spiked[k] = spiked;
+            self.odor_syn[k].step_unless_at_rest(sp, spiked, &mut rest.odor_syn[k]);
+            out.odor_spikes[k] = out.odor_spikes[k].saturating_add(u16::from(spiked));
         }
         let [r_pun, r_rew, r_esc, r_app] = &mut rest.others;
         let pun = self
@@ -397,11 +401,11 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         let esc = self.escape.step_unless_at_rest(p, i_escape, r_esc);
         let app = self.approach.step_unless_at_rest(p, i_approach, r_app);
         self.other_spiked = [pun, rew, esc, app];
+        out.punishment_spikes = out.punishment_spikes.saturating_add(u16::from(pun));
+        out.reward_spikes = out.reward_spikes.saturating_add(u16::from(rew));
+        out.escape_spikes = out.escape_spikes.saturating_add(u16::from(esc));
+        out.approach_spikes = out.approach_spikes.saturating_add(u16::from(app));
 
-        let sp = &self.synapse;
-        for (k, syn) in self.odor_syn.iter_mut().enumerate() {
-            syn.step_unless_at_rest(sp, self.odor_spiked[k], &mut rest.odor_syn[k]);
-        }
         let [r_pun, r_rew, r_esc, r_app] = &mut rest.others_syn;
         self.punishment_syn.step_unless_at_rest(sp, pun, r_pun);
         self.reward_syn.step_unless_at_rest(sp, rew, r_rew);
