@@ -230,31 +230,33 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         spikes: &mut ([u16; N], [u16; N]),
         observer: &mut impl Observer<S>,
     ) {
-        let s_in: [S; N] = core::array::from_fn(|k| self.input_syn[k].s);
-        let s_wta: [S; N] = core::array::from_fn(|k| self.wta_syn[k].s);
+        // The synapses step after every neuron has: the currents are those of the activations
+        // the previous network step left.
         let p = &self.neuron;
-        // Each neuron's synapse steps right after it: every current of this network step was
-        // taken from the activations above, before any synapse moved.
         for (i, &drive_current) in drive_currents.iter().enumerate() {
             let current = drive_current + self.noise.sample(self.noise_scale);
             let spiked = self.input[i].step(p, current);
             self.input_spiked[i] = spiked;
-            self.input_syn[i].step(&self.synapse, spiked);
             spikes.0[i] = spikes.0[i].saturating_add(u16::from(spiked));
         }
         for j in 0..N {
             let mut current = self.bias[j];
-            for (w_i, &s) in self.w.iter().zip(&s_in) {
-                current += w_i[j] * s;
+            for (w_i, syn) in self.w.iter().zip(&self.input_syn) {
+                current += w_i[j] * syn.s;
             }
-            for (y_k, &s) in self.y.iter().zip(&s_wta) {
-                current += y_k[j] * s;
+            for (y_k, syn) in self.y.iter().zip(&self.wta_syn) {
+                current += y_k[j] * syn.s;
             }
             let spiked = self.wta[j].step(p, current);
             self.wta_spiked[j] = spiked;
-            self.wta_syn[j].step(&self.synapse, spiked);
             self.window_counts[j] = self.window_counts[j].saturating_add(u16::from(spiked));
             spikes.1[j] = spikes.1[j].saturating_add(u16::from(spiked));
+        }
+        for (syn, &spiked) in self.input_syn.iter_mut().zip(&self.input_spiked) {
+            syn.step(&self.synapse, spiked);
+        }
+        for (syn, &spiked) in self.wta_syn.iter_mut().zip(&self.wta_spiked) {
+            syn.step(&self.synapse, spiked);
         }
         self.window_step += 1;
         if self.window_step >= self.window {
