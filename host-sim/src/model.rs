@@ -1,9 +1,9 @@
 //! The model's parameters in scenario files: `[brain.mb]`, `[brain.bsn]`, `[brain.eval]`,
 //! `[brain.pb]`, `[brain.fb]` and `[brain.motion]` set any field of the brain preset's
 //! `MbConfig`, `BsnConfig`, `EvalConfig`, `PbConfig`, `FbConfig` and `MotionConfig`
-//! (brain-core's config structs,
-//! with their names and units; angles in degrees, as `…_deg`). A field left out keeps the
-//! preset's value, so a scenario names only what it changes:
+//! (brain-core's config structs, with their names and units; angles in degrees, as
+//! `…_deg`). A field left out keeps the preset's value, so a scenario names only what it
+//! changes (on the command line: `--set brain.mb.stdp.a_plus=1.0`):
 //!
 //! ```toml
 //! [brain.mb.stdp]
@@ -149,7 +149,9 @@ fn merge(base: &mut Table, user: &Table, path: &str) -> Result<(), String> {
             }
             (Value::Float(_), Value::Integer(i)) => *preset = Value::Float(*i as f64),
             (Value::Integer(_), Value::Float(x)) => {
-                return Err(format!("field `{field}`: must be a whole number, not {x}"));
+                return Err(format!(
+                    "field `{field}`: must be a whole number, not {x:?}"
+                ));
             }
             (Value::Table(_) | Value::Array(_), Value::Float(_) | Value::Integer(_))
             | (Value::Float(_) | Value::Integer(_), Value::Table(_) | Value::Array(_)) => {
