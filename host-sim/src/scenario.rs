@@ -1,4 +1,5 @@
-//! Scenario files (TOML): arena, objects, robot, sensors, brain overrides, run length.
+//! Scenario files (TOML): arena, objects, robot, sensors, brain overrides, run length. The
+//! reference for users is docs/scenarios.md (a test keeps it naming every field).
 //!
 //! Unknown fields are errors (`deny_unknown_fields`), and so are impossible values; every
 //! error names the file and the field. The model's parameters (`[brain.mb]`, `[brain.bsn]`,
@@ -148,9 +149,9 @@ pub enum OdometryMode {
     Constant,
 }
 
-/// The robot.
+/// The robot. A field left out has its default (`Robot::default`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Robot {
     /// Odometry error mode.
     pub odometry: OdometryMode,
@@ -165,7 +166,6 @@ pub struct Robot {
     /// Charge the battery sensor holds back (fraction, default 0): it reads
     /// `(charge − reserve) / (1 − reserve)`, so it reads 0 while the motors still have the
     /// reserve to run on; they stop when the charge itself is 0 (docs/decisions/0005).
-    #[serde(default)]
     pub battery_reserve: f64,
     /// Physics tick, ms.
     pub tick_ms: f64,
@@ -198,9 +198,10 @@ pub struct ExpSensor {
     pub noise: f64,
 }
 
-/// The virtual sensors.
+/// The virtual sensors. A sensor or field left out has its default (`Sensors::default`); a
+/// sensor given needs its `k` and `tau_m`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Sensors {
     /// Odor (every channel), zero beyond each object's odor range.
     pub odor: ExpSensor,
