@@ -399,3 +399,20 @@ fn every_shipped_scenario_is_valid() {
     }
     assert_eq!(n, 7);
 }
+
+#[test]
+fn a_robot_or_sensors_table_with_one_field_takes_the_defaults_for_the_rest() {
+    let s = Scenario::parse(&format!(
+        "{ARENA}\n[robot]\nbattery_per_step = 0.01\n[sensors]\nvision_range_m = 3.0\n"
+    ))
+    .unwrap_or_else(|e| panic!("{e}"));
+    let (robot, sensors) = (
+        host_sim::scenario::Robot::default(),
+        host_sim::scenario::Sensors::default(),
+    );
+    assert_eq!(s.robot.battery_per_step, 0.01);
+    assert_eq!(s.robot.odometry_error, robot.odometry_error);
+    assert_eq!(s.robot.tick_ms, robot.tick_ms);
+    assert_eq!(s.sensors.vision_range_m, 3.0);
+    assert_eq!(s.sensors.odor, sensors.odor);
+}
