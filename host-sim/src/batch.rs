@@ -220,6 +220,7 @@ fn report(s: &Scenario, first: u64, last: u64, arith: Arith, runs: &[Summary]) -
 /// Writes batch.csv and batch.json into `dir`.
 pub fn write_batch(
     dir: &Path,
+    scenario: &Scenario,
     runs: &[Summary],
     report: &BatchReport,
 ) -> Result<Vec<PathBuf>, OutputError> {
@@ -258,7 +259,16 @@ pub fn write_batch(
     let json_path = dir.join("batch.json");
     let json = serde_json::to_string_pretty(report).map_err(|e| fail(&json_path, &e))?;
     std::fs::write(&json_path, json + "\n").map_err(|e| fail(&json_path, &e))?;
-    Ok(vec![csv_path, json_path])
+    // What was run, so that the directory says it (with `--set`, not the scenario file).
+    let config_path = dir.join("config.toml");
+    let about = format!(
+        "this batch: arithmetic = \"{}\", seeds {}..{} (`seed` is the first)",
+        report.arith, report.seed_first, report.seed_last
+    );
+    let text = crate::output::resolved_config(scenario, report.seed_first, &about)
+        .map_err(|e| fail(&config_path, &e))?;
+    std::fs::write(&config_path, text).map_err(|e| fail(&config_path, &e))?;
+    Ok(vec![csv_path, json_path, config_path])
 }
 
 #[cfg(test)]

@@ -352,7 +352,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let dir = OutDir::create(&out)?;
             let batch = || -> Result<_, Box<dyn std::error::Error>> {
                 let (runs, report) = run_batch(&s, seeds.0, seeds.1, arith, jobs, true, &link)?;
-                let files = write_batch(&out, &runs, &report)?;
+                let files = write_batch(&out, &s, &runs, &report)?;
                 Ok((report, files))
             };
             let (report, files) = batch().inspect_err(|_| dir.discard())?;
@@ -375,7 +375,10 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     100.0 * r.ci95_high
                 );
             }
-            say!("wrote batch.csv and batch.json to {}", out.display());
+            say!(
+                "wrote batch.csv, batch.json and config.toml to {}",
+                out.display()
+            );
             Ok(())
         }
         Command::Accuracy {
@@ -515,6 +518,11 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             say!("{table}");
+            if !set.is_empty() {
+                // The table is not that of the scenario files: say what was changed.
+                let given: Vec<String> = set.iter().map(|s| format!("`--set {s}`")).collect();
+                say!("\nEvery scenario with {}.", given.join(", "));
+            }
             Ok(())
         }
         Command::List { dir } => list(&dir),

@@ -112,6 +112,32 @@ pub fn stale_outputs(dir: &Path, written: &[PathBuf]) -> Vec<String> {
         .collect()
 }
 
+/// The text of a config.toml: `scenario` resolved (every field, every model parameter with
+/// the value the brain uses, `seed` as given), under a comment that says it is that of
+/// `about`. It runs again as a scenario.
+pub fn resolved_config(scenario: &Scenario, seed: u64, about: &str) -> Result<String, String> {
+    let mut resolved = scenario.clone();
+    resolved.seed = seed;
+    // Every model parameter with the value the brain used (crate::model).
+    for (name, table) in crate::sim::model_tables(scenario)? {
+        let slot = match name {
+            "mb" => &mut resolved.brain.mb,
+            "bsn" => &mut resolved.brain.bsn,
+            "eval" => &mut resolved.brain.eval,
+            "pb" => &mut resolved.brain.pb,
+            "fb" => &mut resolved.brain.fb,
+            _ => &mut resolved.brain.motion,
+        };
+        *slot = Some(table);
+    }
+    let mut text = format!(
+        "# Resolved scenario of {about}.\n\
+         # The [brain.*] tables list every model parameter with the value the brain used.\n"
+    );
+    text += &toml::to_string(&resolved).map_err(|e| e.to_string())?;
+    Ok(text)
+}
+
 /// Writes everything of an episode into `dir` (created if needed); returns the files.
 pub fn write_run(
     dir: &Path,
@@ -124,28 +150,12 @@ pub fn write_run(
 
     // The resolved scenario, with the seed and arithmetic actually used.
     let path = dir.join("config.toml");
-    let mut resolved = scenario.clone();
-    resolved.seed = opts.seed;
-    // Every model parameter with the value the brain used (crate::model).
-    let tables = crate::sim::model_tables(scenario).map_err(|e| fail(&path, e))?;
-    for (name, table) in tables {
-        let slot = match name {
-            "mb" => &mut resolved.brain.mb,
-            "bsn" => &mut resolved.brain.bsn,
-            "eval" => &mut resolved.brain.eval,
-            "pb" => &mut resolved.brain.pb,
-            "fb" => &mut resolved.brain.fb,
-            _ => &mut resolved.brain.motion,
-        };
-        *slot = Some(table);
-    }
-    let mut text = format!(
-        "# Resolved scenario of this run: arithmetic = \"{}\", seed = {}.\n\
-         # The [brain.*] tables list every model parameter with the value the brain used.\n",
+    let about = format!(
+        "this run: arithmetic = \"{}\", seed = {}",
         opts.arith.name(),
         opts.seed
     );
-    text += &toml::to_string(&resolved).map_err(|e| fail(&path, e))?;
+    let text = resolved_config(scenario, opts.seed, &about).map_err(|e| fail(&path, e))?;
     fs::write(&path, text).map_err(|e| fail(&path, e))?;
     files.push(path);
 

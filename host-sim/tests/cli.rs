@@ -395,3 +395,26 @@ fn a_field_set_wrongly_is_named_and_nothing_is_written() {
         assert!(!out.exists(), "--set {set} left {}", out.display());
     }
 }
+
+#[test]
+fn a_batch_records_what_it_ran_with_its_settings() {
+    let mb = scenario("mb");
+    let out = temp("batch-set");
+    let ok = host_sim(&[
+        "batch",
+        path_str(&mb),
+        "--seeds",
+        "1..2",
+        "--out",
+        path_str(&out),
+        "--set",
+        "brain.mb.g_in=44",
+    ]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let config = std::fs::read_to_string(out.join("config.toml")).expect("config.toml");
+    assert!(config.contains("seeds 1..2"), "{config}");
+    assert!(config.contains("g_in = 44.0"), "{config}");
+    // It is a scenario: it runs as one.
+    host_sim::scenario::Scenario::load(&out.join("config.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let _ = std::fs::remove_dir_all(&out);
+}
