@@ -180,7 +180,13 @@ impl<'a> SonarView<'a> {
         let mut free = u16::MAX;
         for (&deg, &range) in SONAR_DIRECTION_DEG.iter().zip(self.ranges) {
             let sonar = (deg as i32 * 65536 / 360) as i16;
-            let delta = (sonar.wrapping_sub(dir) as i32 as u32) << 16;
+            let delta16 = sonar.wrapping_sub(dir);
+            // |Δ| ≥ 90°: cos Δ ≤ 0 (exactly 0 at ±90°: `sin_cos_q30`'s axes are exact), an
+            // echo behind the drive; known without the sine and cosine.
+            if delta16.unsigned_abs() >= 1 << 14 {
+                continue;
+            }
+            let delta = (delta16 as i32 as u32) << 16;
             let (sin, cos) = trig::sin_cos_q30(delta);
             if cos <= 0 {
                 continue;
@@ -220,8 +226,13 @@ pub fn clip_to_clearance(
     half_width_mm: u16,
     clearance_mm: u16,
 ) {
-    let free = sonar.free_distance(drive_direction(cmd), half_width_mm) as i32;
-    let limit = (free - clearance_mm as i32).clamp(0, i16::MAX as i32) as i16;
+    let free = sonar.free_distance(drive_direction(cmd), half_width_mm);
+    limit_to_clearance(cmd, free, clearance_mm);
+}
+
+/// [`clip_to_clearance`] with the free distance in the command's direction already known.
+pub fn limit_to_clearance(cmd: &mut MotorCommand, free_mm: u16, clearance_mm: u16) {
+    let limit = (free_mm as i32 - clearance_mm as i32).clamp(0, i16::MAX as i32) as i16;
     if cmd.forward_mm > limit {
         cmd.forward_mm = limit;
     } else if cmd.forward_mm < -limit {
@@ -232,6 +243,51 @@ pub fn clip_to_clearance(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `free_distance` as first written: the sine and cosine of every transducer's Δ.
+    fn free_distance_everywhere(ranges: &[u16; SONARS], dir: i16, half_width_mm: u16) -> u16 {
+        let mut free = u16::MAX;
+        for (&deg, &range) in SONAR_DIRECTION_DEG.iter().zip(ranges) {
+            let sonar = (deg as i32 * 65536 / 360) as i16;
+            let delta = (sonar.wrapping_sub(dir) as i32 as u32) << 16;
+            let (sin, cos) = trig::sin_cos_q30(delta);
+            if cos <= 0 {
+                continue;
+            }
+            let across = (range as i64 * (sin as i64).abs()) >> 30;
+            if across < half_width_mm as i64 {
+                let along = ((range as i64 * cos as i64) >> 30) as u16;
+                free = free.min(along);
+            }
+        }
+        free
+    }
+
+    #[test]
+    fn skipping_the_echoes_behind_gives_the_same_free_distance_in_every_direction() {
+        let mut x = 0x2545_f491u32;
+        let mut ranges = [0u16; SONARS];
+        for round in 0..4 {
+            for r in &mut ranges {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                *r = if round == 0 {
+                    5000
+                } else {
+                    100 + (x % 4900) as u16
+                };
+            }
+            let view = SonarView::new(&ranges);
+            for dir in i16::MIN..=i16::MAX {
+                assert_eq!(
+                    view.free_distance(dir, 320),
+                    free_distance_everywhere(&ranges, dir, 320),
+                    "direction {dir}, ranges {ranges:?}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn sonar_geometry() {

@@ -15,7 +15,9 @@
 
 use heapless::Vec;
 
-use crate::behavior::{BehaviorKind, MotionConfig, SonarView, clip_to_clearance, drive_direction};
+use crate::behavior::{
+    BehaviorKind, MotionConfig, SonarView, clip_to_clearance, drive_direction, limit_to_clearance,
+};
 use crate::bsn::{Bsn, BsnConfig, BsnDerived};
 use crate::digest::Digest;
 use crate::eb::{EB_TARGETS, EllipsoidBody, TargetReport, widen};
@@ -523,8 +525,11 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
 
         // Obstacle avoidance overrides the heading when the way is blocked.
         let mut cmd = desired;
+        // The free distance ahead, while the command still drives that way.
+        let mut free_ahead = None;
         if cmd.forward_mm > 0 {
             let free = sonar.free_distance(drive_direction(&cmd), m.corridor_half_width_mm);
+            free_ahead = Some(free);
             if free < m.avoid_mm {
                 let turn = if sonar.left_is_freer() {
                     m.avoid_turn as i16
@@ -545,9 +550,13 @@ impl<S: Scalar, const N: usize> Brain<S, N> {
                     Reason::Sonar,
                 );
                 self.run_left_mm = 0;
+                free_ahead = None;
             }
         }
-        clip_to_clearance(&mut cmd, &sonar, m.corridor_half_width_mm, m.clearance_mm);
+        match free_ahead {
+            Some(free) => limit_to_clearance(&mut cmd, free, m.clearance_mm),
+            None => clip_to_clearance(&mut cmd, &sonar, m.corridor_half_width_mm, m.clearance_mm),
+        }
         cmd
     }
 
