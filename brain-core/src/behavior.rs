@@ -186,14 +186,8 @@ impl<'a> SonarView<'a> {
             if delta16.unsigned_abs() >= 1 << 14 {
                 continue;
             }
-            let delta = (delta16 as i32 as u32) << 16;
-            let (sin, cos) = trig::sin_cos_q30(delta);
-            if cos <= 0 {
-                continue;
-            }
-            let across = (range as i64 * (sin as i64).abs()) >> 30;
-            if across < half_width_mm as i64 {
-                let along = ((range as i64 * cos as i64) >> 30) as u16;
+            let (sin, cos) = trig::sin_cos_q30((delta16 as i32 as u32) << 16);
+            if let Some(along) = along_in_corridor(range, sin, cos, half_width_mm) {
                 free = free.min(along);
             }
         }
@@ -206,6 +200,18 @@ impl<'a> SonarView<'a> {
         let right = self.ranges[4..8].iter().copied().min().unwrap_or(u16::MAX);
         left >= right
     }
+}
+
+/// How far a drive goes before an echo at `range` mm stops it, the echo's direction Δ off the
+/// drive given by its sine and cosine (Q30): `range · cos Δ` if the echo lies ahead (cos Δ >
+/// 0) inside the corridor of half-width `half_width_mm` (`range · |sin Δ|` below it), else
+/// `None`.
+fn along_in_corridor(range: u16, sin: i32, cos: i32, half_width_mm: u16) -> Option<u16> {
+    if cos <= 0 {
+        return None;
+    }
+    let across = (range as i64 * (sin as i64).abs()) >> 30;
+    (across < half_width_mm as i64).then(|| ((range as i64 * cos as i64) >> 30) as u16)
 }
 
 /// The direction a command drives in, robot frame, binary angle (after its turn; reversed
@@ -244,19 +250,15 @@ pub fn limit_to_clearance(cmd: &mut MotorCommand, free_mm: u16, clearance_mm: u1
 mod tests {
     use super::*;
 
-    /// `free_distance` as first written: the sine and cosine of every transducer's Δ.
+    /// `free_distance` as first written: the sine and cosine of every transducer's Δ, the
+    /// ones behind the drive left to `along_in_corridor`'s cosine test.
     fn free_distance_everywhere(ranges: &[u16; SONARS], dir: i16, half_width_mm: u16) -> u16 {
         let mut free = u16::MAX;
         for (&deg, &range) in SONAR_DIRECTION_DEG.iter().zip(ranges) {
             let sonar = (deg as i32 * 65536 / 360) as i16;
             let delta = (sonar.wrapping_sub(dir) as i32 as u32) << 16;
             let (sin, cos) = trig::sin_cos_q30(delta);
-            if cos <= 0 {
-                continue;
-            }
-            let across = (range as i64 * (sin as i64).abs()) >> 30;
-            if across < half_width_mm as i64 {
-                let along = ((range as i64 * cos as i64) >> 30) as u16;
+            if let Some(along) = along_in_corridor(range, sin, cos, half_width_mm) {
                 free = free.min(along);
             }
         }
