@@ -47,8 +47,22 @@ pub fn apply<const N: usize>(cfg: &mut BrainConfig<N>, b: &BrainOverrides) -> Re
     check(cfg)
 }
 
-/// The six sections of `cfg` as the tables a resolved config.toml lists.
-pub fn tables<const N: usize>(cfg: &BrainConfig<N>) -> [(&'static str, Table); 6] {
+/// `b` with its six model tables listing every field of `cfg`: the `[brain]` of a resolved
+/// config.toml.
+pub fn listed<const N: usize>(b: &BrainOverrides, cfg: &BrainConfig<N>) -> BrainOverrides {
+    BrainOverrides {
+        mb: Some(table_of(&cfg.mb)),
+        bsn: Some(table_of(&cfg.bsn)),
+        eval: Some(table_of(&cfg.eval)),
+        pb: Some(table_of(&cfg.pb)),
+        fb: Some(table_of(&cfg.fb)),
+        motion: Some(table_of(&cfg.motion)),
+        ..b.clone()
+    }
+}
+
+/// The six sections of `cfg` as tables, by name (for the checks of every number).
+fn tables<const N: usize>(cfg: &BrainConfig<N>) -> [(&'static str, Table); 6] {
     [
         ("mb", table_of(&cfg.mb)),
         ("bsn", table_of(&cfg.bsn)),
@@ -460,13 +474,10 @@ mod tests {
 
     #[test]
     fn the_listed_tables_read_back_as_the_same_model() {
-        let cfg = applied("[motion]\navoid_turn_deg = 45.0\n").expect("valid");
-        let mut text = String::new();
-        for (name, t) in tables(&cfg) {
-            let mut wrapped = Table::new();
-            wrapped.insert(name.into(), Value::Table(t));
-            text += &toml::to_string(&wrapped).expect("writable");
-        }
+        let given = overrides("[motion]\navoid_turn_deg = 45.0\n");
+        let mut cfg = BrainConfig::rescue();
+        apply(&mut cfg, &given).expect("valid");
+        let text = toml::to_string(&listed(&given, &cfg)).expect("writable");
         let mut again = BrainConfig::rescue();
         apply(&mut again, &overrides(&text)).expect("its own listing is valid");
         assert_eq!(again, cfg);

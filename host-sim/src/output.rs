@@ -119,17 +119,7 @@ pub fn resolved_config(scenario: &Scenario, seed: u64, about: &str) -> Result<St
     let mut resolved = scenario.clone();
     resolved.seed = seed;
     // Every model parameter with the value the brain used (crate::model).
-    for (name, table) in crate::sim::model_tables(scenario)? {
-        let slot = match name {
-            "mb" => &mut resolved.brain.mb,
-            "bsn" => &mut resolved.brain.bsn,
-            "eval" => &mut resolved.brain.eval,
-            "pb" => &mut resolved.brain.pb,
-            "fb" => &mut resolved.brain.fb,
-            _ => &mut resolved.brain.motion,
-        };
-        *slot = Some(table);
-    }
+    resolved.brain = crate::sim::listed_brain(scenario)?;
     let mut text = format!(
         "# Resolved scenario of {about}.\n\
          # The [brain.*] tables list every model parameter with the value the brain used.\n"

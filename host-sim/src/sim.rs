@@ -129,12 +129,12 @@ pub fn try_brain_config(s: &Scenario) -> Result<(), String> {
     }
 }
 
-/// The model's six sections with the values the scenario's brain uses (for a resolved
-/// config.toml; see [`crate::model`]).
-pub fn model_tables(s: &Scenario) -> Result<[(&'static str, toml::Table); 6], String> {
+/// The scenario's `[brain]` with every model parameter listed at the value its brain uses
+/// (for a resolved config.toml; see [`crate::model::listed`]).
+pub fn listed_brain(s: &Scenario) -> Result<crate::scenario::BrainOverrides, String> {
     Ok(match s.experiment {
-        Experiment::Bsn => crate::model::tables(&try_bsn_config(s)?),
-        _ => crate::model::tables(&try_brain_config_2(s)?),
+        Experiment::Bsn => crate::model::listed(&s.brain, &try_bsn_config(s)?),
+        _ => crate::model::listed(&s.brain, &try_brain_config_2(s)?),
     })
 }
 
