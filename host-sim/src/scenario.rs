@@ -290,66 +290,47 @@ impl fmt::Display for Setting {
 }
 
 impl Setting {
-    /// Puts the value at the path into a scenario's table: tables on the way are made if
+    /// Puts the value at the path into a scenario's document: tables on the way are made if
     /// missing, list entries must exist.
-    fn apply(&self, table: &mut toml::Table) -> Result<(), String> {
-        let (last, parents) = self.path.split_last().ok_or("an empty field path")?;
-        let mut here = table;
-        let mut walked = String::new();
-        for part in parents {
-            if !walked.is_empty() {
-                walked.push('.');
-            }
-            walked += part;
-            let next = here
-                .entry(part.clone())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-            here = match next {
-                toml::Value::Table(t) => t,
-                toml::Value::Array(list) => {
-                    let n = list.len();
-                    // The next part is an index into the list.
-                    return self.apply_in_list(list, n, &walked);
-                }
-                _ => return Err(format!("`{walked}` is a value, not a table")),
-            };
-        }
-        here.insert(last.clone(), self.value.clone());
-        Ok(())
+    fn apply(&self, doc: &mut toml::Value) -> Result<(), String> {
+        put(doc, &self.path, &self.value, "")
     }
+}
 
-    /// The rest of [`apply`](Self::apply) from a list at `walked` (its index comes next).
-    fn apply_in_list(
-        &self,
-        list: &mut [toml::Value],
-        n: usize,
-        walked: &str,
-    ) -> Result<(), String> {
-        let depth = walked.split('.').count();
-        let index = &self.path[depth];
-        let i: usize = index.parse().map_err(|_| {
-            format!("`{walked}` is a list: the next part is an index, not `{index}`")
-        })?;
-        let entry = list.get_mut(i).ok_or_else(|| match n {
-            0 => format!("`{walked}` is an empty list, it has no entry {i}"),
-            _ => format!("`{walked}` has {n} entries, 0 to {}: not {i}", n - 1),
-        })?;
-        let rest = &self.path[depth + 1..];
-        if rest.is_empty() {
-            *entry = self.value.clone();
-            return Ok(());
+/// Puts `value` at `path` below `here`, which lies at `walked` in the document: a name
+/// enters a table (made if missing), a number an existing entry of a list.
+fn put(
+    here: &mut toml::Value,
+    path: &[String],
+    value: &toml::Value,
+    walked: &str,
+) -> Result<(), String> {
+    let Some((part, rest)) = path.split_first() else {
+        *here = value.clone();
+        return Ok(());
+    };
+    let next = match here {
+        toml::Value::Table(t) => t
+            .entry(part.clone())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+        toml::Value::Array(list) => {
+            let n = list.len();
+            let i: usize = part.parse().map_err(|_| {
+                format!("`{walked}` is a list: the next part is an index, not `{part}`")
+            })?;
+            list.get_mut(i).ok_or_else(|| match n {
+                0 => format!("`{walked}` is an empty list, it has no entry {i}"),
+                _ => format!("`{walked}` has {n} entries, 0 to {}: not {i}", n - 1),
+            })?
         }
-        match entry {
-            toml::Value::Table(t) => Setting {
-                path: rest.to_vec(),
-                value: self.value.clone(),
-                text: self.text.clone(),
-            }
-            .apply(t)
-            .map_err(|e| format!("in `{walked}.{i}`: {e}")),
-            _ => Err(format!("`{walked}.{i}` is a value, not a table")),
-        }
-    }
+        _ => return Err(format!("`{walked}` is a value, not a table")),
+    };
+    let walked = if walked.is_empty() {
+        part.clone()
+    } else {
+        format!("{walked}.{part}")
+    };
+    put(next, rest, value, &walked)
 }
 
 /// Overrides of the brain preset (absent = the preset's value).
@@ -522,12 +503,7 @@ impl std::error::Error for ScenarioError {}
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let err = |message: String| ScenarioError {
-            file: path.to_path_buf(),
-            message,
-        };
-        let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        Scenario::parse(&text).map_err(err)
+        Scenario::load_with(path, &[])
     }
 
     /// Parses and checks a scenario's text; the error names the field.
@@ -541,18 +517,18 @@ impl Scenario {
     /// applied in order). The file is checked as it is first, so that its own errors point
     /// into it; then with the settings, whose errors name the setting.
     pub fn load_with(path: &Path, settings: &[Setting]) -> Result<Scenario, ScenarioError> {
-        let s = Scenario::load(path)?;
-        if settings.is_empty() {
-            return Ok(s);
-        }
         let err = |message: String| ScenarioError {
             file: path.to_path_buf(),
             message,
         };
         let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
-        let mut table: toml::Table = text.parse().map_err(|e| err(format!("{e}")))?;
+        let s = Scenario::parse(&text).map_err(err)?;
+        if settings.is_empty() {
+            return Ok(s);
+        }
+        let mut doc = toml::Value::Table(text.parse().map_err(|e| err(format!("{e}")))?);
         for set in settings {
-            set.apply(&mut table)
+            set.apply(&mut doc)
                 .map_err(|e| err(format!("--set {set}: {e}")))?;
         }
         let given = settings
@@ -560,11 +536,9 @@ impl Scenario {
             .map(|s| format!("--set {s}"))
             .collect::<Vec<_>>()
             .join(" ");
-        let s: Scenario = toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| {
-                err(format!("with {given}: {}", e.message().trim_end()))
-            })?;
+        let s: Scenario = doc.try_into().map_err(|e: toml::de::Error| {
+            err(format!("with {given}: {}", e.message().trim_end()))
+        })?;
         s.validate()
             .map_err(|e| err(format!("with {given}: {e}")))?;
         Ok(s)
