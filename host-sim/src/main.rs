@@ -35,11 +35,8 @@ enum Command {
     Run {
         /// The scenario file (see `host-sim list`).
         scenario: PathBuf,
-        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
-        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
-        /// VALUE a TOML value; repeat for more. The run's config.toml lists the values used.
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        set: Vec<Setting>,
+        #[command(flatten)]
+        set: Settings,
         /// Output directory (created).
         #[arg(long)]
         out: PathBuf,
@@ -84,11 +81,8 @@ enum Command {
     Serve {
         /// The scenario file: arena, objects, robot.
         scenario: PathBuf,
-        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
-        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
-        /// VALUE a TOML value; repeat for more.
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        set: Vec<Setting>,
+        #[command(flatten)]
+        set: Settings,
         /// Address to listen on (port 0: any free port, printed).
         #[arg(long, default_value = "127.0.0.1:8101")]
         arcos: String,
@@ -106,11 +100,8 @@ enum Command {
     Batch {
         /// The scenario file.
         scenario: PathBuf,
-        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
-        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
-        /// VALUE a TOML value; repeat for more.
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        set: Vec<Setting>,
+        #[command(flatten)]
+        set: Settings,
         /// Seeds, inclusive: A..B (at most 1000000).
         #[arg(long, value_parser = parse_seeds)]
         seeds: (u64, u64),
@@ -138,11 +129,8 @@ enum Command {
         /// The scenarios directory.
         #[arg(long, default_value = "scenarios")]
         dir: PathBuf,
-        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
-        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
-        /// VALUE a TOML value; repeat for more. Applies to every scenario of the directory.
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        set: Vec<Setting>,
+        #[command(flatten)]
+        set: Settings,
         /// The brain's arithmetic.
         #[arg(long, value_enum, default_value = "fixed")]
         arith: Arith,
@@ -160,11 +148,8 @@ enum Command {
         /// The scenarios directory.
         #[arg(long, default_value = "scenarios")]
         dir: PathBuf,
-        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
-        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
-        /// VALUE a TOML value; repeat for more. Applies to every scenario of the directory.
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        set: Vec<Setting>,
+        #[command(flatten)]
+        set: Settings,
         /// Run every scenario for this many robot steps instead of its own count (the episode
         /// still ends when the robot is home and has reported); at least 1.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
@@ -207,11 +192,8 @@ enum Command {
     Throughput {
         /// The scenario file.
         scenario: PathBuf,
-        /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
-        /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
-        /// VALUE a TOML value; repeat for more.
-        #[arg(long = "set", value_name = "FIELD=VALUE")]
-        set: Vec<Setting>,
+        #[command(flatten)]
+        set: Settings,
         /// Links to compare (repeat the option), as for `run --link`.
         #[arg(long = "link", value_parser = parse_link, default_values = ["inproc", "qemu"])]
         links: Vec<LinkSpec>,
@@ -238,6 +220,17 @@ enum Command {
         #[arg(long)]
         elf: Option<PathBuf>,
     },
+}
+
+/// `--set FIELD=VALUE`, on every command that reads scenario files.
+#[derive(clap::Args)]
+struct Settings {
+    /// Replace a field of the scenario file: FIELD=VALUE, FIELD its dotted path in the file
+    /// (`brain.mb.stdp.a_plus=1.0`, `robot.battery_per_step=0.001`, `objects.0.x_m=12`),
+    /// VALUE a TOML value; repeat for more. With a directory of scenarios, every one gets it;
+    /// a run's or a batch's config.toml lists the values used.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    set: Vec<Setting>,
 }
 
 /// The neuron forms of `host-sim neuron`.
@@ -314,7 +307,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             robot,
             time_scale,
         } => {
-            let s = Scenario::load_with(&scenario, &set)?;
+            let s = Scenario::load_with(&scenario, &set.set)?;
             let opts = RunOptions {
                 seed: seed.unwrap_or(s.seed),
                 arith,
@@ -347,7 +340,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             arith,
             link,
         } => {
-            let s = Scenario::load_with(&scenario, &set)?;
+            let s = Scenario::load_with(&scenario, &set.set)?;
             check_link(&link, &s)?;
             let dir = OutDir::create(&out)?;
             let batch = || -> Result<_, Box<dyn std::error::Error>> {
@@ -392,7 +385,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             // Every scenario read and the output directory made before the long work.
             let scenarios = scenario_files(&dir)?
                 .iter()
-                .map(|path| Scenario::load_with(path, &set))
+                .map(|path| Scenario::load_with(path, &set.set))
                 .collect::<Result<Vec<_>, _>>()?;
             let out_dir = OutDir::create(&out)?;
             let mut all = Vec::new();
@@ -458,7 +451,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             episodes,
             out,
         } => {
-            let s = Scenario::load_with(&scenario, &set)?;
+            let s = Scenario::load_with(&scenario, &set.set)?;
             for spec in &links {
                 check_link(spec, &s)?;
             }
@@ -494,7 +487,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 "| scenario | outcome | successes | rate | 95 % CI |\n|---|---|---|---|---|",
             );
             for path in scenario_files(&dir)? {
-                let s = Scenario::load_with(&path, &set)?;
+                let s = Scenario::load_with(&path, &set.set)?;
                 let (_, report) = run_batch(
                     &s,
                     seeds.0,
@@ -518,9 +511,9 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
             say!("{table}");
-            if !set.is_empty() {
+            if !set.set.is_empty() {
                 // The table is not that of the scenario files: say what was changed.
-                let given: Vec<String> = set.iter().map(|s| format!("`--set {s}`")).collect();
+                let given: Vec<String> = set.set.iter().map(|s| format!("`--set {s}`")).collect();
                 say!("\nEvery scenario with {}.", given.join(", "));
             }
             Ok(())
@@ -544,7 +537,7 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             time_scale,
             seed,
             sessions,
-        } => serve(&scenario, &set, &arcos, time_scale, seed, sessions),
+        } => serve(&scenario, &set.set, &arcos, time_scale, seed, sessions),
     }
 }
 
