@@ -37,7 +37,14 @@ pub const MAX_STEPS_PER_ROBOT_STEP: u32 = 10_000;
 pub const MAX_SUBSTEPS: u16 = 1_000;
 
 /// `cfg` with the scenario's tables laid over it.
+///
+/// Without tables there is nothing to do: the presets pass the checks (tested), and every
+/// episode of a batch builds its brain configuration through here.
 pub fn apply<const N: usize>(cfg: &mut BrainConfig<N>, b: &BrainOverrides) -> Result<(), String> {
+    let tables = [&b.mb, &b.bsn, &b.eval, &b.pb, &b.fb, &b.motion];
+    if tables.iter().all(|t| t.is_none()) {
+        return Ok(());
+    }
     cfg.mb = overlay(&cfg.mb, b.mb.as_ref(), "brain.mb")?;
     cfg.bsn = overlay(&cfg.bsn, b.bsn.as_ref(), "brain.bsn")?;
     cfg.eval = overlay(&cfg.eval, b.eval.as_ref(), "brain.eval")?;
@@ -377,6 +384,19 @@ mod tests {
     #[test]
     fn no_tables_leave_the_preset_as_it_is() {
         assert_eq!(applied(""), Ok(BrainConfig::rescue()));
+    }
+
+    #[test]
+    fn every_preset_passes_the_checks() {
+        for cfg in [
+            BrainConfig::rescue(),
+            BrainConfig::olfactory(),
+            BrainConfig::visual(),
+            BrainConfig::ellipsoid(),
+        ] {
+            assert_eq!(check(&cfg), Ok(()));
+        }
+        assert_eq!(check(&BrainConfig::<4>::bsn_test()), Ok(()));
     }
 
     #[test]
