@@ -233,12 +233,14 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         // The synapses step after every neuron has: the currents are those of the activations
         // the previous network step left.
         let p = &self.neuron;
+        let mut input_spiked = [false; N];
         for (i, &drive_current) in drive_currents.iter().enumerate() {
             let current = drive_current + self.noise.sample(self.noise_scale);
             let spiked = self.input[i].step(p, current);
-            self.input_spiked[i] = spiked;
+            input_spiked[i] = spiked;
             spikes.0[i] = spikes.0[i].saturating_add(u16::from(spiked));
         }
+        let mut wta_spiked = [false; N];
         for j in 0..N {
             let mut current = self.bias[j];
             for (w_i, syn) in self.w.iter().zip(&self.input_syn) {
@@ -248,16 +250,16 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
                 current += y_k[j] * syn.s;
             }
             let spiked = self.wta[j].step(p, current);
-            self.wta_spiked[j] = spiked;
+            wta_spiked[j] = spiked;
             self.window_counts[j] = self.window_counts[j].saturating_add(u16::from(spiked));
             spikes.1[j] = spikes.1[j].saturating_add(u16::from(spiked));
         }
-        for (syn, &spiked) in self.input_syn.iter_mut().zip(&self.input_spiked) {
-            syn.step(&self.synapse, spiked);
+        for i in 0..N {
+            self.input_syn[i].step(&self.synapse, input_spiked[i]);
+            self.wta_syn[i].step(&self.synapse, wta_spiked[i]);
         }
-        for (syn, &spiked) in self.wta_syn.iter_mut().zip(&self.wta_spiked) {
-            syn.step(&self.synapse, spiked);
-        }
+        self.input_spiked = input_spiked;
+        self.wta_spiked = wta_spiked;
         self.window_step += 1;
         if self.window_step >= self.window {
             self.close_window();
