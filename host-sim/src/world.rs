@@ -234,6 +234,39 @@ pub struct World {
     /// Distance the robot may still move before its bounding circle can touch anything: no
     /// collision test is needed until it is used up.
     free_mm: f64,
+    /// The true heading's cosine and sine at the last tick of motion.
+    heading_trig: Memo,
+    /// The odometry heading's sine and cosine at the last tick.
+    odom_trig: Memo,
+}
+
+/// The last value of a function of an angle, kept for the next call with the same angle
+/// (compared bit for bit, so the value is the function's, exactly): a drive holds the
+/// robot's heading for hundreds of physics ticks, and a sine and a cosine cost more than
+/// the rest of a tick.
+#[derive(Clone, Copy, Debug)]
+struct Memo {
+    angle: u64,
+    value: (f64, f64),
+}
+
+impl Memo {
+    /// Nothing kept yet (a NaN angle would find the NaN values every function gives it).
+    const EMPTY: Memo = Memo {
+        angle: f64::NAN.to_bits(),
+        value: (f64::NAN, f64::NAN),
+    };
+
+    /// `f(angle)`, computed only if the angle differs from the last one.
+    fn get(&mut self, angle: f64, f: impl FnOnce(f64) -> (f64, f64)) -> (f64, f64) {
+        if angle.to_bits() != self.angle {
+            *self = Memo {
+                angle: angle.to_bits(),
+                value: f(angle),
+            };
+        }
+        self.value
+    }
 }
 
 fn uniform(rng: &mut Xoshiro256PlusPlus) -> f64 {
@@ -249,6 +282,12 @@ fn gaussian(rng: &mut Xoshiro256PlusPlus) -> f64 {
 
 /// Wraps an angle to (−π, π].
 pub fn wrap(a: f64) -> f64 {
+    use core::f64::consts::PI;
+    if a > -PI && a <= PI {
+        // What the rest gives such an angle (|a| < 2π, so a % 2π is a), without the
+        // division: most angles are in range already.
+        return a;
+    }
     let t = core::f64::consts::TAU;
     let mut r = a % t;
     if r > core::f64::consts::PI {
@@ -330,6 +369,8 @@ impl World {
             contact: 0,
             rng,
             free_mm: 0.0,
+            heading_trig: Memo::EMPTY,
+            odom_trig: Memo::EMPTY,
         }
     }
 
@@ -383,17 +424,17 @@ impl World {
         &self.boxes
     }
 
-    /// The four corners of the body at `p`.
-    fn corners(p: &Pose) -> [(f64, f64); 4] {
+    /// The four corners of the body at `p`, given the sine and cosine of its heading.
+    fn corners(p: &Pose, (s, c): (f64, f64)) -> [(f64, f64); 4] {
         let (hl, hw) = (BODY_LENGTH_MM / 2.0, BODY_WIDTH_MM / 2.0);
-        let (s, c) = libm::sincos(p.th);
         [(hl, hw), (hl, -hw), (-hl, -hw), (-hl, hw)]
             .map(|(a, b)| (p.x + a * c - b * s, p.y + a * s + b * c))
     }
 
     /// Whether the body at `p` overlaps a wall, a box or an object.
     pub fn collides(&self, p: &Pose) -> bool {
-        let corners = Self::corners(p);
+        let (s, c) = libm::sincos(p.th);
+        let corners = Self::corners(p, (s, c));
         if corners
             .iter()
             .any(|&(x, y)| x < 0.0 || y < 0.0 || x > self.width || y > self.height)
@@ -405,7 +446,6 @@ impl World {
         }
         self.objects.iter().any(|o| {
             // The object's centre in the body frame, clamped to the body.
-            let (s, c) = libm::sincos(p.th);
             let (dx, dy) = (o.x - p.x, o.y - p.y);
             let (lx, ly) = (dx * c + dy * s, -dx * s + dy * c);
             let qx = lx.clamp(-BODY_LENGTH_MM / 2.0, BODY_LENGTH_MM / 2.0);
@@ -426,8 +466,13 @@ impl World {
         let (ex, ey, eth) = self.odom_error;
         let (x, y, th) = self.odom;
         let th = th + dth * (1.0 + eth);
-        let (s, c) = libm::sincos(th);
-        self.odom = (x + ds * c * (1.0 + ex), y + ds * s * (1.0 + ey), th);
+        self.odom = if ds == 0.0 && x != 0.0 && y != 0.0 {
+            // Turning in place: x + ±0 is x (x not zero), without the sine and cosine.
+            (x, y, th)
+        } else {
+            let (s, c) = self.odom_trig.get(th, libm::sincos);
+            (x + ds * c * (1.0 + ex), y + ds * s * (1.0 + ey), th)
+        };
     }
 
     /// One tick of motion at (v mm/s, ω rad/s); false if it would collide (not taken).
@@ -455,11 +500,16 @@ impl World {
         let dt = self.tick;
         let th = self.pose.th + w * dt;
         let mid = self.pose.th + w * dt / 2.0;
-        let next = Pose {
-            x: self.pose.x + v * dt * libm::cos(mid),
-            y: self.pose.y + v * dt * libm::sin(mid),
-            th: wrap(th),
+        let (x, y) = (self.pose.x, self.pose.y);
+        let step = v * dt;
+        let (x, y) = if step == 0.0 && x != 0.0 && y != 0.0 {
+            // Turning in place: x + ±0 is x (x not zero), without the cosine and sine.
+            (x, y)
+        } else {
+            let (c, s) = self.heading_trig.get(mid, |a| (libm::cos(a), libm::sin(a)));
+            (x + step * c, y + step * s)
         };
+        let next = Pose { x, y, th: wrap(th) };
         // The exact test only where the bounding circle may touch something; elsewhere no
         // tick can collide (same trajectory, fewer tests).
         self.free_mm -= (v * dt).abs();
@@ -886,5 +936,57 @@ fn ray_circle(x: f64, y: f64, dx: f64, dy: f64, cx: f64, cy: f64, r: f64) -> Opt
         Some(0.0)
     } else {
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use core::f64::consts::{PI, TAU};
+
+    /// `wrap` without its shortcut for angles in range.
+    fn wrap_by_remainder(a: f64) -> f64 {
+        let mut r = a % TAU;
+        if r > PI {
+            r -= TAU;
+        } else if r <= -PI {
+            r += TAU;
+        }
+        r
+    }
+
+    #[test]
+    fn wrap_gives_the_remainders_bits_for_every_angle() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let near = |x: f64| {
+            [
+                f64::from_bits(x.to_bits() - 1),
+                x,
+                f64::from_bits(x.to_bits() + 1),
+            ]
+        };
+        let mut angles: Vec<f64> = [PI, -PI, TAU, -TAU, 3.0 * PI, 1e-300, 1e300]
+            .into_iter()
+            .flat_map(near)
+            .collect();
+        angles.extend([0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+        angles.extend((0..100_000).map(|_| (uniform(&mut rng) - 0.5) * 8.0 * PI));
+        for a in angles {
+            assert_eq!(wrap(a).to_bits(), wrap_by_remainder(a).to_bits(), "{a:e}");
+        }
+    }
+
+    #[test]
+    fn a_memo_gives_the_functions_value_for_every_angle() {
+        let mut memo = Memo::EMPTY;
+        for a in [0.5, 0.5, -0.0, 0.0, 0.5, f64::NAN, 2.0, 2.0] {
+            let (s, c) = memo.get(a, libm::sincos);
+            let (ws, wc) = libm::sincos(a);
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (ws.to_bits(), wc.to_bits()),
+                "{a}"
+            );
+        }
     }
 }
