@@ -1,11 +1,11 @@
 //! Speed of the brain and of whole episodes on the host (criterion):
 //! - one robot step of the rescue brain (100 network steps of the MB and the BSN, FB, EB,
-//!   behaviors), fixed point and f64;
+//!   behaviors), fixed point and f64, over runs of an episode's length from the initial state;
 //! - one rescue episode in-process (physics, sensors, brain), fixed point, one core;
 //! - a batch of 1000 rescue seeds on all cores (`host_sim::batch::run_batch`, as
 //!   `host-sim batch` runs it): its throughput in episodes per second.
 
-use brain_core::{Brain, BrainConfig, Fixed, Level, SensorFrame};
+use brain_core::{Brain, BrainConfig, Fixed, Level, Scalar, SensorFrame};
 use criterion::{Criterion, criterion_group, criterion_main};
 use host_sim::batch::run_batch;
 use host_sim::scenario::Scenario;
@@ -23,16 +23,47 @@ fn frame() -> SensorFrame {
     }
 }
 
+/// Robot steps a brain is stepped from its initial state before it starts again: about a
+/// rescue episode's length. Stepped on for ever under the one frame, the brain would leave
+/// every state an episode has: in `f64` the unreinforced plastic weights, decaying by 1 % a
+/// robot step, become subnormal numbers after some 70,000 robot steps, and on x86 every
+/// product with them then takes a slow microcode path (the f64 robot step measured 13.3 µs
+/// that way, against 5.0 µs over episode-length runs).
+const EPISODE_STEPS: u32 = 333;
+
+/// One robot step of `brain` under `frame`, timed over runs of [`EPISODE_STEPS`] robot steps
+/// from the brain's initial state (the restart, a copy of the brain, is timed too: about
+/// 1 % of a step).
+fn bench_brain<S: Scalar>(c: &mut Criterion, name: &str, brain: Brain<S, 2>, frame: &SensorFrame) {
+    let mut current = brain.clone();
+    let mut steps = 0;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            if steps == EPISODE_STEPS {
+                current = brain.clone();
+                steps = 0;
+            }
+            steps += 1;
+            black_box(current.step(black_box(frame)))
+        })
+    });
+}
+
 fn brain_step(c: &mut Criterion) {
     let f = frame();
-    let mut fixed = Brain::<Fixed, 2>::new(&BrainConfig::rescue(), 1);
-    c.bench_function("brain step (rescue, fixed)", |b| {
-        b.iter(|| black_box(fixed.step(black_box(&f))))
-    });
-    let mut reference = Brain::<f64, 2>::new(&BrainConfig::rescue(), 1);
-    c.bench_function("brain step (rescue, f64)", |b| {
-        b.iter(|| black_box(reference.step(black_box(&f))))
-    });
+    let cfg = BrainConfig::rescue();
+    bench_brain(
+        c,
+        "brain step (rescue, fixed)",
+        Brain::<Fixed, 2>::new(&cfg, 1),
+        &f,
+    );
+    bench_brain(
+        c,
+        "brain step (rescue, f64)",
+        Brain::<f64, 2>::new(&cfg, 1),
+        &f,
+    );
 }
 
 fn rescue_episode(c: &mut Criterion) {
