@@ -143,6 +143,11 @@ struct AtRest<const O: usize> {
     odor_syn: [bool; O],
     /// The synapses of punishment, reward, Escape, Approach.
     others_syn: [bool; 4],
+    /// The last network step changed nothing but the counters: every neuron and synapse
+    /// was at rest, and the learning step was still ([`PlasticSynapses::step`]). Under the
+    /// same inputs the next one would change nothing again, unless the weights' decay is
+    /// due. Only looked for where neurons rest ([`Scalar::NEURONS_REST`]).
+    quiet: bool,
 }
 
 impl<const O: usize> Default for AtRest<O> {
@@ -152,6 +157,7 @@ impl<const O: usize> Default for AtRest<O> {
             others: [None; 4],
             odor_syn: [false; O],
             others_syn: [false; 4],
+            quiet: false,
         }
     }
 }
@@ -330,6 +336,17 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         input: &MbInput<S, O>,
         observer: &mut impl Observer<S>,
     ) -> MbOutput<O> {
+        self.run_robot_step::<true>(input, observer).0
+    }
+
+    /// [`robot_step`](Self::robot_step), skipping the network steps that follow a quiet one
+    /// (`SKIP_QUIET`, see [`AtRest::quiet`]) or computing every one; also returns how many
+    /// it skipped.
+    fn run_robot_step<const SKIP_QUIET: bool>(
+        &mut self,
+        input: &MbInput<S, O>,
+        observer: &mut impl Observer<S>,
+    ) -> (MbOutput<O>, u32) {
         let level = |x: S| x.clamp_to(S::ZERO, S::ONE);
         let odor_current = input.odor.map(|x| self.g_in * level(x));
         let punishment_current = self.g_in * level(input.punishment);
@@ -337,18 +354,28 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
 
         let mut out = MbOutput::<O>::default();
         let mut rest = AtRest::<O>::default();
+        let mut skipped = 0;
         for _ in 0..self.steps_per_robot_step {
-            self.network_step(
-                &odor_current,
-                punishment_current,
-                reward_current,
-                &mut rest,
-                &mut out,
-            );
+            if SKIP_QUIET && rest.quiet && !self.plastic.decay_due(&self.stdp) {
+                // The step would leave every state variable as it is (no spike, nothing
+                // moves: the inputs are held for the robot step, and the pre-motor currents
+                // come from unchanged activations and weights).
+                self.plastic.step_still(&self.stdp);
+                self.network_steps = self.network_steps.wrapping_add(1);
+                skipped += 1;
+            } else {
+                self.network_step(
+                    &odor_current,
+                    punishment_current,
+                    reward_current,
+                    &mut rest,
+                    &mut out,
+                );
+            }
             observer.mb_step(self);
         }
         out.reaction = self.read_out(out.escape_spikes, out.approach_spikes);
-        out
+        (out, skipped)
     }
 
     fn read_out(&self, escape: u16, approach: u16) -> Reaction {
@@ -416,8 +443,15 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
             None => [true; 2],
             Some(theta) => [self.punishment_syn.s > theta, self.reward_syn.s > theta],
         };
-        self.plastic
+        let still = self
+            .plastic
             .step(&self.stdp, &self.odor_spiked, &[esc, app], &ltp_open);
+        // A neuron's rest is set after its step only if the step left it unchanged (without
+        // a spike), a synapse's likewise.
+        rest.quiet = S::NEURONS_REST
+            && still
+            && rest.odor.iter().chain(&rest.others).all(Option::is_some)
+            && rest.odor_syn.iter().chain(&rest.others_syn).all(|&r| r);
         self.network_steps = self.network_steps.wrapping_add(1);
     }
 
@@ -490,5 +524,66 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
             f(syn.s);
         }
         self.plastic.for_each_state(f);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scalar::Fixed;
+
+    /// The state of `mb`, bit for bit (its 32 state variables, then the network steps).
+    fn bits<S: Scalar>(mb: &MushroomBody<S>) -> [u64; 33] {
+        let mut v = [0; 33];
+        let mut n = 0;
+        mb.for_each_state(|x| {
+            v[n] = x.to_bits_u64();
+            n += 1;
+        });
+        assert_eq!(n, 32);
+        v[n] = u64::from(mb.network_steps());
+        v
+    }
+
+    /// Skipping the network steps after a quiet one against computing them all, bit for bit
+    /// after every robot step, over encounters with every input and long silences; returns
+    /// the skipped network steps.
+    fn skipping_matches_stepping<S: Scalar>() -> u32 {
+        let cfg = MbConfig::default();
+        let (mut plain, mut skipping) =
+            (MushroomBody::<S>::new(&cfg), MushroomBody::<S>::new(&cfg));
+        let mut skipped = 0;
+        for k in 0..400usize {
+            let mut input = MbInput::<S>::default();
+            let level = S::from_f64(0.8);
+            match k % 80 {
+                0..=2 => {
+                    input.odor[0] = level;
+                    input.punishment = level;
+                }
+                20..=22 => {
+                    input.odor[1] = level;
+                    input.reward = level;
+                }
+                40..=41 => input.odor[k / 80 % 2] = level,
+                50 => input.punishment = S::from_f64(0.3),
+                _ => {}
+            }
+            let (a, _) = plain.run_robot_step::<false>(&input, &mut ());
+            let (b, n) = skipping.run_robot_step::<true>(&input, &mut ());
+            skipped += n;
+            assert_eq!(a, b, "output of robot step {k}");
+            assert_eq!(bits(&plain), bits(&skipping), "state after robot step {k}");
+        }
+        skipped
+    }
+
+    #[test]
+    fn quiet_network_steps_are_skipped_with_the_same_results() {
+        // In fixed point the network comes to a quiet state some hundreds of network steps
+        // into a silence (15,675 of the 40,000 steps are skipped); f64 never looks.
+        let skipped = skipping_matches_stepping::<Fixed>();
+        assert!(skipped > 10_000, "skipped {skipped} of 40,000");
+        assert_eq!(skipping_matches_stepping::<f64>(), 0);
     }
 }

@@ -185,24 +185,34 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
     }
 
     /// One network step of learning, given this step's spikes and which postsynaptic neurons
-    /// may potentiate (`ltp_open`); applies the periodic decay.
+    /// may potentiate (`ltp_open`); applies the periodic decay. Returns whether the step was
+    /// *still*: no spike, no decay, and every trace's decay gave the trace back bit for bit
+    /// (in fixed point a trace stops at a few units of the last place after a silence). A
+    /// still step's successor without spikes and without the decay is still too, and
+    /// changes nothing but the decay's count ([`step_still`](Self::step_still)).
     pub fn step(
         &mut self,
         p: &StdpParams<S>,
         pre: &[bool; PRE],
         post: &[bool; POST],
         ltp_open: &[bool; POST],
-    ) {
+    ) -> bool {
+        let mut traces_kept = true;
         for t in &mut self.pre_trace {
-            *t = p.pre_decay * *t;
+            let next = p.pre_decay * *t;
+            traces_kept &= next.to_bits_u64() == t.to_bits_u64();
+            *t = next;
         }
         for t in &mut self.post_trace {
-            *t = p.post_decay * *t;
+            let next = p.post_decay * *t;
+            traces_kept &= next.to_bits_u64() == t.to_bits_u64();
+            *t = next;
         }
         // Without a spike no weight changes: every weight is already inside [0, w_max] (set,
         // initialised and decayed with the clip), so the clip alone would give it back
         // unchanged. Most network steps have no spike.
-        if pre.iter().chain(post).any(|&spiked| spiked) {
+        let spiked = pre.iter().chain(post).any(|&spiked| spiked);
+        if spiked {
             for (i, row) in self.w.iter_mut().enumerate() {
                 for (j, w) in row.iter_mut().enumerate() {
                     let mut next = *w;
@@ -226,8 +236,9 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
                 *t += S::ONE;
             }
         }
+        let still = traces_kept && !spiked;
         if p.decay_period == 0 {
-            return;
+            return still;
         }
         self.steps_since_decay += 1;
         if self.steps_since_decay >= p.decay_period {
@@ -235,6 +246,24 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
             for w in self.w.iter_mut().flatten() {
                 *w = (p.keep * *w).clamp_to(S::ZERO, p.w_max);
             }
+            return false;
+        }
+        still
+    }
+
+    /// Whether the next [`step`](Self::step) applies the periodic decay.
+    #[inline]
+    pub fn decay_due(&self, p: &StdpParams<S>) -> bool {
+        p.decay_period != 0 && self.steps_since_decay + 1 >= p.decay_period
+    }
+
+    /// What [`step`](Self::step) does after a still step, without spikes and when the decay
+    /// is not [due](Self::decay_due): it counts the step towards the decay, and the weights
+    /// and traces stay as they are.
+    #[inline]
+    pub fn step_still(&mut self, p: &StdpParams<S>) {
+        if p.decay_period != 0 {
+            self.steps_since_decay += 1;
         }
     }
 
