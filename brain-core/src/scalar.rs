@@ -353,15 +353,17 @@ impl FixedCoef {
 
 /// The 64-bit number with halves `hi:lo`, saturated to an `i32`: it fits iff its high word
 /// extends the low word's sign.
-#[inline]
+#[inline(always)]
 fn fit_halves(lo: i32, hi: i32) -> i32 {
-    if hi == lo >> 31 {
-        lo
-    } else if hi < 0 {
-        i32::MIN
-    } else {
-        i32::MAX
-    }
+    if hi == lo >> 31 { lo } else { saturated(hi) }
+}
+
+/// The end of the `i32` range on the side of a 64-bit number's high word `hi`: out of line
+/// and cold, so the products that fit (all but a few) take one comparison and a branch.
+#[cold]
+#[inline(never)]
+fn saturated(hi: i32) -> i32 {
+    if hi < 0 { i32::MIN } else { i32::MAX }
 }
 
 /// `±magnitude` as an `i32`, saturated.
