@@ -581,9 +581,11 @@ mod tests {
     #[test]
     fn quiet_network_steps_are_skipped_with_the_same_results() {
         // In fixed point the network comes to a quiet state some hundreds of network steps
-        // into a silence (15,675 of the 40,000 steps are skipped); f64 never looks.
+        // into a silence (15,675 of the 40,000 steps are skipped); f64 never looks; f32
+        // looks, but its decays do not stop within these silences (0 skipped).
         let skipped = skipping_matches_stepping::<Fixed>();
         assert!(skipped > 10_000, "skipped {skipped} of 40,000");
         assert_eq!(skipping_matches_stepping::<f64>(), 0);
+        skipping_matches_stepping::<f32>();
     }
 }
