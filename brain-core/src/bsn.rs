@@ -213,7 +213,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     pub fn step(&mut self, drives: &[S; N], observer: &mut impl Observer<S>) {
         let drive_currents = self.drive_currents(drives);
         let mut spikes = ([0; N], [0; N]);
-        self.network_step(&drive_currents, &mut spikes, observer);
+        self.network_step(&drive_currents, &mut spikes, &mut [false; N], observer);
     }
 
     /// The input neurons' currents from the drives, before the noise: `g_drive · drive`, the
@@ -223,11 +223,15 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     }
 
     /// One network step with the input neurons' drive currents (the noise is added here);
-    /// adds the input and WTA neurons' spikes to `spikes`.
+    /// adds the input and WTA neurons' spikes to `spikes`. `wta_syn_rest`: which WTA
+    /// neurons' synapses are known to be at rest ([`AlphaSynapse::step_unless_at_rest`]: a
+    /// WTA neuron that loses stays silent for whole robot steps, and its synapse comes to
+    /// rest; the input neurons fire all the time).
     fn network_step(
         &mut self,
         drive_currents: &[S; N],
         spikes: &mut ([u16; N], [u16; N]),
+        wta_syn_rest: &mut [bool; N],
         observer: &mut impl Observer<S>,
     ) {
         // The synapses step after every neuron has: the currents are those of the activations
@@ -256,7 +260,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         }
         for i in 0..N {
             self.input_syn[i].step(&self.synapse, input_spiked[i]);
-            self.wta_syn[i].step(&self.synapse, wta_spiked[i]);
+            self.wta_syn[i].step_unless_at_rest(&self.synapse, wta_spiked[i], &mut wta_syn_rest[i]);
         }
         self.input_spiked = input_spiked;
         self.wta_spiked = wta_spiked;
@@ -289,8 +293,9 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         // The drives are held for the robot step, and so are their currents.
         let drive_currents = self.drive_currents(drives);
         let mut spikes = ([0; N], [0; N]);
+        let mut wta_syn_rest = [false; N];
         for _ in 0..self.steps_per_robot_step {
-            self.network_step(&drive_currents, &mut spikes, observer);
+            self.network_step(&drive_currents, &mut spikes, &mut wta_syn_rest, observer);
         }
         let mut out = BsnOutput {
             winner: None,
