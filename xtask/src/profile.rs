@@ -242,7 +242,7 @@ const FUNCTION_SHARE_SHOWN: f64 = 0.002;
 /// Profiles `image` on the rescue scenario and writes the table to `out`.
 pub fn report(image: &Path, scenario: &Path, out: &Path) -> Result<(), String> {
     let s = rescue_scenario(scenario)?;
-    let (short, long) = (4u32, 14u32);
+    let (short, long) = (4u32, 104u32);
     let funcs = functions(image)?;
     let diff = difference(&run(image, &s, short)?, &run(image, &s, long)?);
     let span = (long - short) as f64;
