@@ -10,7 +10,7 @@
 //! each Euler step (plain forward Euler). After each Euler step `v` is clamped below at
 //! `v_min`, so strong inhibition cannot make Euler diverge.
 
-use crate::scalar::{Coef, Scalar};
+use crate::scalar::{Coef, Scalar, way};
 
 /// Parameters of an Izhikevich neuron, in Izhikevich's units (mV, ms-like time units).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,6 +101,42 @@ pub struct NeuronParams<S: Scalar> {
     v0: S,
     dt: Coef<S>,
     substeps: u16,
+    /// Which compiled Euler step runs: chosen here from the parameters' ways, which cannot
+    /// change afterwards (the fields are private).
+    kernel: Kernel,
+}
+
+/// Which compiled Euler step [`Izhikevich::step`] runs: one for the ways ([`Coef::way`]) of
+/// the class-I neuron's parameters in fixed point, decided when [`NeuronParams`] are made, or
+/// one that finds each parameter's way at every product. The same bits either way; the first
+/// skips five choices an Euler step (docs/decisions/0010).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kernel {
+    /// `k2`, `a`, `b` below 0.25 in magnitude, `k1` an integer, `dt` a power of two (the
+    /// class-I neuron at `h = 0.5`).
+    ClassOne,
+    /// Any parameters, and every arithmetic with one way to multiply.
+    Any,
+}
+
+impl Kernel {
+    /// The ways of [`Kernel::ClassOne`]'s `k2`, `k1`, `a`, `b` and `dt`.
+    const CLASS_ONE: [u8; 5] = [
+        way::HIGH,
+        way::INTEGER,
+        way::HIGH,
+        way::HIGH,
+        way::POWER_OF_TWO,
+    ];
+
+    /// The kernel for parameters `k2`, `k1`, `a`, `b`, `dt` of these ways.
+    fn for_ways(ways: [u8; 5]) -> Kernel {
+        if ways == Self::CLASS_ONE {
+            Kernel::ClassOne
+        } else {
+            Kernel::Any
+        }
+    }
 }
 
 /// The values a [`NeuronConfig`] derives, computed once in `f64`
@@ -134,19 +170,27 @@ impl<S: Scalar> NeuronParams<S> {
     /// [`new`](Self::new) with `derived = cfg.derive()` computed beforehand.
     pub(crate) fn with(cfg: &NeuronConfig, derived: &NeuronDerived) -> Self {
         let substeps = cfg.substeps_or_one();
+        let (k2, k1, a, b, dt) = (
+            Coef::new(cfg.k2),
+            Coef::new(cfg.k1),
+            Coef::new(cfg.a),
+            Coef::new(cfg.b),
+            Coef::new(derived.dt),
+        );
         NeuronParams {
-            a: Coef::new(cfg.a),
-            b: Coef::new(cfg.b),
+            a,
+            b,
             c: S::from_f64(cfg.c),
             d: S::from_f64(cfg.d),
-            k2: Coef::new(cfg.k2),
-            k1: Coef::new(cfg.k1),
+            k2,
+            k1,
             k0: S::from_f64(cfg.k0),
             v_peak: S::from_f64(cfg.v_peak),
             v_min: S::from_f64(cfg.v_min),
             v0: S::from_f64(cfg.v0),
-            dt: Coef::new(derived.dt),
+            dt,
             substeps,
+            kernel: Kernel::for_ways([k2.way(), k1.way(), a.way(), b.way(), dt.way()]),
         }
     }
 }
@@ -208,6 +252,18 @@ impl<S: Scalar> Izhikevich<S> {
     }
 
     /// One Euler step of length `h / substeps`; returns whether it ended in a spike.
+    #[inline(always)]
+    fn euler_step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
+        use way::{ANY, HIGH, INTEGER, POWER_OF_TWO};
+        match p.kernel {
+            Kernel::ClassOne => self.euler_step_by::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(p, i),
+            Kernel::Any => self.euler_step_by::<ANY, ANY, ANY, ANY, ANY>(p, i),
+        }
+    }
+
+    /// [`euler_step`](Self::euler_step) with `k2`, `k1`, `a`, `b` and `dt` multiplied the ways
+    /// `K2`, `K1`, `A`, `B` and `DT` ([`Coef::times_by_way`]), each the parameter's own way or
+    /// `way::ANY` ([`Kernel`]).
     ///
     /// Out of line on 32-bit targets, on purpose: each parameter is loaded where it is used,
     /// once per Euler step. Inlined into [`step`](Self::step)'s loop, the compiler hoists all
@@ -216,15 +272,19 @@ impl<S: Scalar> Izhikevich<S> {
     /// 64-bit host has the registers, and inlines it.
     #[cfg_attr(target_pointer_width = "32", inline(never))]
     #[cfg_attr(not(target_pointer_width = "32"), inline(always))]
-    fn euler_step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
+    fn euler_step_by<const K2: u8, const K1: u8, const A: u8, const B: u8, const DT: u8>(
+        &mut self,
+        p: &NeuronParams<S>,
+        i: S,
+    ) -> bool {
         let (v, u) = (self.v, self.u);
         // At the start of an Euler step v_min ≤ v < v_peak (a crossing is reset at once), so
         // with the defaults v² ≤ 8100 never comes near the 16.16 limit of 32768; with other
         // configurations it saturates, which still reads as a spike.
-        let dv = p.k2.times(v * v) + p.k1.times(v) + p.k0 - u + i;
-        let du = p.a.times(p.b.times(v) - u);
-        self.v = (v + p.dt.times(dv)).max_of(p.v_min);
-        self.u = u + p.dt.times(du);
+        let dv = p.k2.times_by_way::<K2>(v * v) + p.k1.times_by_way::<K1>(v) + p.k0 - u + i;
+        let du = p.a.times_by_way::<A>(p.b.times_by_way::<B>(v) - u);
+        self.v = (v + p.dt.times_by_way::<DT>(dv)).max_of(p.v_min);
+        self.u = u + p.dt.times_by_way::<DT>(du);
         if self.v >= p.v_peak {
             self.v = p.c;
             self.u += p.d;
@@ -238,6 +298,29 @@ impl<S: Scalar> Izhikevich<S> {
 mod tests {
     use super::*;
     use crate::scalar::Fixed;
+
+    #[test]
+    fn the_class_one_neuron_in_fixed_point_has_its_own_euler_step() {
+        let kernel = |cfg: &NeuronConfig| NeuronParams::<Fixed>::new(cfg).kernel;
+        assert_eq!(kernel(&NeuronConfig::CLASS_1), Kernel::ClassOne);
+        // k1 = 4.1 is not an integer; four sub-steps make dt = 1/8, still a power of two.
+        assert_eq!(kernel(&NeuronConfig::CLASS_1_VARIANT), Kernel::Any);
+        let fine = NeuronConfig {
+            substeps: 4,
+            ..NeuronConfig::CLASS_1
+        };
+        assert_eq!(kernel(&fine), Kernel::ClassOne);
+        let odd_step = NeuronConfig {
+            h: 0.3,
+            ..NeuronConfig::CLASS_1
+        };
+        assert_eq!(kernel(&odd_step), Kernel::Any);
+        // One way to multiply in f64: the general step.
+        assert_eq!(
+            NeuronParams::<f64>::new(&NeuronConfig::CLASS_1).kernel,
+            Kernel::Any
+        );
+    }
 
     /// `step_unless_at_rest` against `step`, bit for bit, over held inputs (rest, a spiking
     /// input, a sub-threshold one, rest again); returns how many steps it skipped.

@@ -100,6 +100,19 @@ pub trait Scalar:
     fn mul_coef(self, c: Self::CoefRepr) -> Self;
     /// The parameter's value in this arithmetic (rounded to nearest).
     fn coef_value(c: Self::CoefRepr) -> Self;
+    /// Which way (a [`way`] number) [`mul_coef`](Self::mul_coef) multiplies by `c`;
+    /// [`way::ANY`] in an arithmetic with one way.
+    #[inline]
+    fn coef_way(_c: Self::CoefRepr) -> u8 {
+        way::ANY
+    }
+    /// [`mul_coef`](Self::mul_coef) for a `c` whose [`coef_way`](Self::coef_way) is `WAY`,
+    /// the way chosen when the code is compiled. The same bits when `WAY` is `c`'s way or
+    /// [`way::ANY`]; another way gives a wrong product (never a panic).
+    #[inline(always)]
+    fn mul_coef_by_way<const WAY: u8>(self, c: Self::CoefRepr) -> Self {
+        self.mul_coef(c)
+    }
 
     /// The value as `q · 2⁻¹⁶`, rounded to nearest and saturated (for telemetry).
     fn to_q16(self) -> i32;
@@ -151,6 +164,19 @@ impl<S: Scalar> Coef<S> {
         x.mul_coef(self.0)
     }
 
+    /// [`times`](Self::times) the way `WAY` ([`Scalar::mul_coef_by_way`]), which must be
+    /// this parameter's [`way`](Self::way) or [`way::ANY`] for the product to be right.
+    #[inline(always)]
+    pub fn times_by_way<const WAY: u8>(self, x: S) -> S {
+        x.mul_coef_by_way::<WAY>(self.0)
+    }
+
+    /// The way the arithmetic multiplies by this parameter (a [`way`] number).
+    #[inline]
+    pub fn way(self) -> u8 {
+        S::coef_way(self.0)
+    }
+
     /// The parameter as a plain number of the arithmetic (rounded to nearest).
     #[inline]
     pub fn value(self) -> S {
@@ -197,6 +223,50 @@ enum Kind {
     Fraction,
     /// Any other `shift` from 1 to 31: the product's two halves shifted apart, saturated.
     Split,
+}
+
+impl Kind {
+    /// The kind's number in [`way`].
+    const fn way(self) -> u8 {
+        match self {
+            Kind::High => way::HIGH,
+            Kind::Integer => way::INTEGER,
+            Kind::PowerOfTwo => way::POWER_OF_TWO,
+            Kind::Fraction => way::FRACTION,
+            Kind::Split => way::SPLIT,
+        }
+    }
+
+    /// The kind numbered `way`; `None` for [`way::ANY`] (and any other number).
+    #[cfg_attr(not(target_pointer_width = "32"), allow(dead_code))]
+    const fn of_way(way: u8) -> Option<Kind> {
+        match way {
+            way::HIGH => Some(Kind::High),
+            way::INTEGER => Some(Kind::Integer),
+            way::POWER_OF_TWO => Some(Kind::PowerOfTwo),
+            way::FRACTION => Some(Kind::Fraction),
+            way::SPLIT => Some(Kind::Split),
+            _ => None,
+        }
+    }
+}
+
+/// The ways an arithmetic multiplies by a parameter, numbered, so that model code can pick
+/// one when it is compiled ([`Coef::times_by_way`]): fixed point's five (see
+/// [`FixedCoef`]); `f64` and `f32` have one, [`ANY`](way::ANY).
+pub mod way {
+    /// Whatever way the parameter takes, chosen at run time.
+    pub const ANY: u8 = 0;
+    /// A parameter below 0.25 in magnitude: the product's high word.
+    pub const HIGH: u8 = 1;
+    /// An integer parameter: the saturated product.
+    pub const INTEGER: u8 = 2;
+    /// A power of two from 1/2 down to 2⁻³¹: a rounding shift.
+    pub const POWER_OF_TWO: u8 = 3;
+    /// Another parameter below 1 in magnitude: the product's halves, not saturated.
+    pub const FRACTION: u8 = 4;
+    /// Any other parameter: the product's halves, saturated.
+    pub const SPLIT: u8 = 5;
 }
 
 /// The largest exponent a [`FixedCoef`] uses; keeps `bits · mantissa` and the rounding term
@@ -304,22 +374,54 @@ impl FixedCoef {
     /// variable 64-bit shift is a branchy sequence of a dozen instructions.
     #[inline(always)]
     pub fn scale_halves(self, x: Fixed) -> Fixed {
+        self.halves_by(self.kind, x)
+    }
+
+    /// [`scale`](Self::scale) for a parameter whose [`way`](Self::way) is `WAY`, the way
+    /// chosen when the code is compiled: no choice on the parameter's kind at run time. The
+    /// same bits as `scale` when `WAY` is the parameter's way or [`way::ANY`] (which chooses
+    /// at run time); with another way the product is wrong, but still no panic (every shift
+    /// wraps).
+    #[inline(always)]
+    pub fn scale_by_way<const WAY: u8>(self, x: Fixed) -> Fixed {
+        #[cfg(target_pointer_width = "32")]
+        {
+            self.halves_by(Kind::of_way(WAY).unwrap_or(self.kind), x)
+        }
+        #[cfg(not(target_pointer_width = "32"))]
+        {
+            self.scale_wide(x)
+        }
+    }
+
+    /// Which way to multiply ([`way`]) [`scale_halves`](Self::scale_halves) takes for this
+    /// parameter.
+    pub const fn way(self) -> u8 {
+        self.kind.way()
+    }
+
+    /// [`scale_halves`](Self::scale_halves) the way `kind` says. Every shift wraps, so a
+    /// kind that is not the parameter's gives a wrong product, never a panic; with the
+    /// parameter's own kind every shift is in range.
+    #[inline(always)]
+    fn halves_by(self, kind: Kind, x: Fixed) -> Fixed {
         let s = self.shift as u32;
-        match self.kind {
+        match kind {
             Kind::High => {
                 // |wide| < 2³¹ · 2³¹ = 2⁶², so the rounded quotient is below 2²⁹ in magnitude
                 // and never saturates, and (wide + 2^(s−1)) >> s = ((wide + 2^(s−1)) >> 32)
                 // >> (s − 32) (floor division composes). With s ≥ 33 the rounding term is a
                 // multiple of 2³², so it is added to the high word alone.
                 let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-                let hi = ((wide >> 32) as i32) + (1i32 << (s - 33));
-                Fixed::from_bits(hi >> (s - 32))
+                let hi = ((wide >> 32) as i32).wrapping_add(1i32.wrapping_shl(s.wrapping_sub(33)));
+                Fixed::from_bits(hi.wrapping_shr(s.wrapping_sub(32)))
             }
             Kind::PowerOfTwo => {
                 // x = q · 2^s + r with 0 ≤ r < 2^s: floor((x + 2^(s−1)) / 2^s) = q + [r ≥
                 // 2^(s−1)], and that comparison is bit s − 1 of x. |q| < 2³⁰: no overflow.
                 let bits = x.to_bits();
-                Fixed::from_bits((bits >> s) + ((bits >> (s - 1)) & 1))
+                let round = bits.wrapping_shr(s.wrapping_sub(1)) & 1;
+                Fixed::from_bits(bits.wrapping_shr(s).wrapping_add(round))
             }
             Kind::Integer => {
                 let wide = (x.to_bits() as i64) * (self.mantissa as i64);
@@ -344,10 +446,10 @@ impl FixedCoef {
     #[inline(always)]
     fn split_halves(self, x: Fixed, s: u32) -> (i32, i32) {
         let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-        let (lo, carry) = (wide as u32).overflowing_add(1u32 << (s - 1));
-        let hi = ((wide >> 32) as i32) + i32::from(carry);
-        let q_lo = (lo >> s) | ((hi as u32) << (32 - s));
-        (q_lo as i32, hi >> s)
+        let (lo, carry) = (wide as u32).overflowing_add(1u32.wrapping_shl(s.wrapping_sub(1)));
+        let hi = ((wide >> 32) as i32).wrapping_add(i32::from(carry));
+        let q_lo = lo.wrapping_shr(s) | (hi as u32).wrapping_shl(32u32.wrapping_sub(s));
+        (q_lo as i32, hi.wrapping_shr(s))
     }
 }
 
@@ -601,6 +703,16 @@ impl Scalar for Fixed {
     }
 
     #[inline]
+    fn coef_way(c: FixedCoef) -> u8 {
+        c.way()
+    }
+
+    #[inline(always)]
+    fn mul_coef_by_way<const WAY: u8>(self, c: FixedCoef) -> Fixed {
+        c.scale_by_way::<WAY>(self)
+    }
+
+    #[inline]
     fn coef_value(c: FixedCoef) -> Fixed {
         c.scale(Fixed::ONE)
     }
@@ -798,6 +910,37 @@ mod tests {
         }
     }
     use super::*;
+
+    #[test]
+    fn a_way_chosen_when_compiled_is_the_parameters_own_and_any_way_is_safe() {
+        let kinds = [
+            Kind::High,
+            Kind::Integer,
+            Kind::PowerOfTwo,
+            Kind::Fraction,
+            Kind::Split,
+        ];
+        for kind in kinds {
+            assert_eq!(Kind::of_way(kind.way()), Some(kind));
+        }
+        assert_eq!(Kind::of_way(way::ANY), None);
+        // Every way on every parameter: the parameter's own gives the product; the others
+        // give something else, without a panic (this test runs with overflow checks).
+        let xs = [i32::MIN, -(1 << 20) - 7, -1, 0, 1, 99_999, i32::MAX].map(Fixed::from_bits);
+        for shift in 0..=MAX_COEF_SHIFT {
+            for m in [-(1i32 << 29) + 3, -3, -1, 1, 3, (1 << 29) - 1] {
+                let c = FixedCoef::from_parts(m, shift);
+                for x in xs {
+                    for kind in kinds {
+                        let product = c.halves_by(kind, x);
+                        if kind == c.kind {
+                            assert_eq!(product, scale_reference(m, shift, x));
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn parameters_take_the_cheapest_exact_way() {
