@@ -7,7 +7,7 @@
 //! ```
 //! `x` is updated first, so a spike enters `s` in the step it happens.
 
-use crate::scalar::{Coef, Scalar};
+use crate::scalar::{Coef, Scalar, way};
 
 /// Synapse parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +41,16 @@ pub struct SynapseParams<S: Scalar> {
     inv_tau: Coef<S>,
     /// Euler's number, which makes a single spike peak at 1.
     e: Coef<S>,
+    /// Whether the three parameters take the ways of the default τ_s = 40 in fixed point
+    /// (`x_decay` a fraction, `e` a split product, `1/τ_s` the high word), for which
+    /// [`AlphaSynapse::step`] has a step of its own (as the neuron has, docs/decisions/0010).
+    /// Set from the parameters themselves, which cannot change afterwards.
+    usual_ways: bool,
 }
+
+/// The ways to multiply ([`Coef::way`]) of `x_decay`, `e` and `1/τ_s` for which the synapse
+/// step is compiled with them.
+const USUAL_WAYS: [u8; 3] = [way::FRACTION, way::SPLIT, way::HIGH];
 
 /// The values a [`SynapseConfig`] derives, computed once in `f64`
 /// (at compile time for a [`PreparedConfig`](crate::brain::PreparedConfig)).
@@ -72,10 +81,16 @@ impl<S: Scalar> SynapseParams<S> {
 
     /// [`new`](Self::new) from the configuration's derived values.
     pub(crate) fn with(derived: &SynapseDerived) -> Self {
+        let (x_decay, inv_tau, e) = (
+            Coef::new(derived.x_decay),
+            Coef::new(derived.inv_tau),
+            Coef::new(core::f64::consts::E),
+        );
         SynapseParams {
-            x_decay: Coef::new(derived.x_decay),
-            inv_tau: Coef::new(derived.inv_tau),
-            e: Coef::new(core::f64::consts::E),
+            x_decay,
+            inv_tau,
+            e,
+            usual_ways: [x_decay.way(), e.way(), inv_tau.way()] == USUAL_WAYS,
         }
     }
 }
@@ -93,11 +108,29 @@ impl<S: Scalar> AlphaSynapse<S> {
     /// Advances one network step, given whether the presynaptic neuron spiked.
     #[inline]
     pub fn step(&mut self, p: &SynapseParams<S>, spiked: bool) {
-        self.x = p.x_decay.times(self.x);
+        use way::{ANY, FRACTION, HIGH, SPLIT};
+        if p.usual_ways {
+            self.step_by::<FRACTION, SPLIT, HIGH>(p, spiked);
+        } else {
+            self.step_by::<ANY, ANY, ANY>(p, spiked);
+        }
+    }
+
+    /// [`step`](Self::step) with `x_decay`, `e` and `1/τ_s` multiplied the ways `X`, `E`
+    /// and `T` ([`Coef::times_by_way`]), each the parameter's own or `way::ANY`.
+    #[inline(always)]
+    fn step_by<const X: u8, const E: u8, const T: u8>(
+        &mut self,
+        p: &SynapseParams<S>,
+        spiked: bool,
+    ) {
+        self.x = p.x_decay.times_by_way::<X>(self.x);
         if spiked {
             self.x += S::ONE;
         }
-        self.s += p.inv_tau.times(p.e.times(self.x) - self.s);
+        self.s += p
+            .inv_tau
+            .times_by_way::<T>(p.e.times_by_way::<E>(self.x) - self.s);
     }
 
     /// [`step`](Self::step), skipped where its result is known: `rest` is `true` once a step
@@ -149,6 +182,14 @@ mod tests {
             assert_eq!(plain.s.to_bits_u64(), memo.s.to_bits_u64(), "s at {t}");
         }
         skipped
+    }
+
+    #[test]
+    fn the_default_synapse_in_fixed_point_has_its_own_step() {
+        assert!(SynapseParams::<Fixed>::new(&SynapseConfig::default()).usual_ways);
+        // τ_s = 0.5 is taken as 1: x_decay = 0, 1/τ_s = 1.
+        assert!(!SynapseParams::<Fixed>::new(&SynapseConfig { tau: 0.5 }).usual_ways);
+        assert!(!SynapseParams::<f64>::new(&SynapseConfig::default()).usual_ways);
     }
 
     #[test]
