@@ -252,13 +252,19 @@ impl<S: Scalar> Izhikevich<S> {
     }
 
     /// One Euler step of length `h / substeps`; returns whether it ended in a spike.
+    ///
+    /// The compiled ways matter on 32-bit targets only: elsewhere every product takes one way
+    /// ([`FixedCoef::scale`](crate::scalar::FixedCoef::scale)), and a second copy of the
+    /// inlined step made the host's f64 robot step 6 % slower.
     #[inline(always)]
     fn euler_step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
-        use way::{ANY, HIGH, INTEGER, POWER_OF_TWO};
-        match p.kernel {
-            Kernel::ClassOne => self.euler_step_by::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(p, i),
-            Kernel::Any => self.euler_step_by::<ANY, ANY, ANY, ANY, ANY>(p, i),
+        use way::ANY;
+        #[cfg(target_pointer_width = "32")]
+        if p.kernel == Kernel::ClassOne {
+            use way::{HIGH, INTEGER, POWER_OF_TWO};
+            return self.euler_step_by::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(p, i);
         }
+        self.euler_step_by::<ANY, ANY, ANY, ANY, ANY>(p, i)
     }
 
     /// [`euler_step`](Self::euler_step) with `k2`, `k1`, `a`, `b` and `dt` multiplied the ways

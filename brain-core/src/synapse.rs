@@ -108,12 +108,14 @@ impl<S: Scalar> AlphaSynapse<S> {
     /// Advances one network step, given whether the presynaptic neuron spiked.
     #[inline]
     pub fn step(&mut self, p: &SynapseParams<S>, spiked: bool) {
-        use way::{ANY, FRACTION, HIGH, SPLIT};
+        // The compiled ways matter on 32-bit targets only (as for the neuron's Euler step).
+        #[cfg(target_pointer_width = "32")]
         if p.usual_ways {
+            use way::{FRACTION, HIGH, SPLIT};
             self.step_by::<FRACTION, SPLIT, HIGH>(p, spiked);
-        } else {
-            self.step_by::<ANY, ANY, ANY>(p, spiked);
+            return;
         }
+        self.step_by::<{ way::ANY }, { way::ANY }, { way::ANY }>(p, spiked);
     }
 
     /// [`step`](Self::step) with `x_decay`, `e` and `1/τ_s` multiplied the ways `X`, `E`
