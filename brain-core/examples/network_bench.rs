@@ -16,11 +16,11 @@
 //!   10,000 network steps, noise σ = 2 from `seed`.
 //!
 //! Each measurement builds a fresh network and runs all its steps; it is repeated until
-//! `min-seconds` (default 2) have passed, at least five times. `seconds` is the CPU time of
-//! one run (this thread's, from `/proc/thread-self/schedstat`, averaged over all runs: on a
-//! shared machine it leaves out the time other processes had the core; Brian2's standalone
-//! timer is CPU time too), `wall_seconds` the median wall time of a run. One JSON object per
-//! line on stdout:
+//! `min-seconds` (default 2) have passed, at least five times. `seconds` is the median CPU
+//! time of a run (this thread's, `CLOCK_THREAD_CPUTIME_ID`: on a shared machine it leaves out
+//! the time other processes had the core; Brian2's standalone figure is the median of its
+//! runs' CPU times too), `seconds_mean` the mean of the same runs, `wall_seconds` the median
+//! wall time of a run. One JSON object per line on stdout:
 //! `{"tool":"flybrain","mode":"f64","network":"mb","network_steps":10000,"seconds":…,
 //! "wall_seconds":…,"steps_per_s":…,"spikes":…,"spikes_by_neuron":{…},…}`.
 //!
@@ -178,13 +178,17 @@ fn run_bsn<S: Scalar>(seed: u64, observer: &mut impl Observer<S>) -> Work {
     }
 }
 
-/// CPU time this thread has run, from Linux's `/proc/thread-self/schedstat` (nanoseconds;
-/// the kernel updates it at scheduler ticks, so it is exact only over many runs). `None`
-/// where the file does not exist.
+/// CPU time this thread has run so far, in seconds (`CLOCK_THREAD_CPUTIME_ID`, nanosecond
+/// resolution, through `rustix`'s safe call); `None` where there is no such clock.
+#[cfg(unix)]
 fn thread_cpu_seconds() -> Option<f64> {
-    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
-    Some(ns as f64 * 1e-9)
+    let t = rustix::time::clock_gettime(rustix::time::ClockId::ThreadCPUTime);
+    Some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(unix))]
+fn thread_cpu_seconds() -> Option<f64> {
+    None
 }
 
 /// Timing of one network: seconds per run.
@@ -193,35 +197,49 @@ struct Timing {
     wall_median: f64,
     /// Fastest run, wall time.
     wall_min: f64,
-    /// CPU time of this thread per run, averaged over all timed runs (the kernel's CPU clock
-    /// is exact only over many runs); the wall-clock mean where it cannot be read.
+    /// Median CPU time of this thread per run (the wall-clock median where it cannot be
+    /// read): Brian2's standalone figure is the median of its runs' CPU times too, so a run
+    /// that the machine disturbed counts on neither side.
+    cpu_median: f64,
+    /// Mean CPU time of this thread per run, over all timed runs.
     cpu_mean: f64,
-    /// Whether `cpu_mean` is CPU time.
+    /// Whether `cpu_median` and `cpu_mean` are CPU time.
     cpu_measured: bool,
     repeats: usize,
+}
+
+/// The median of `times` (sorts them; `times` is not empty).
+fn median(times: &mut [f64]) -> f64 {
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
 }
 
 /// Runs `f` until `min_seconds` have passed (at least five times, after one warm-up run);
 /// returns the timing and the work of the last run.
 fn time<F: FnMut() -> Work>(mut f: F, min_seconds: f64) -> (Timing, Work) {
     let mut work = black_box(f());
-    let mut times = Vec::new();
-    let cpu0 = thread_cpu_seconds();
+    let (mut wall, mut cpu) = (Vec::new(), Vec::new());
     let start = Instant::now();
-    while times.len() < 5 || start.elapsed().as_secs_f64() < min_seconds {
-        let t0 = Instant::now();
+    while wall.len() < 5 || start.elapsed().as_secs_f64() < min_seconds {
+        let (t0, c0) = (Instant::now(), thread_cpu_seconds());
         work = black_box(f());
-        times.push(t0.elapsed().as_secs_f64());
+        wall.push(t0.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (c0, thread_cpu_seconds()) {
+            cpu.push(b - a);
+        }
     }
-    let total = start.elapsed().as_secs_f64();
-    let cpu = cpu0.zip(thread_cpu_seconds()).map(|(a, b)| b - a);
-    let repeats = times.len();
-    times.sort_by(f64::total_cmp);
+    let repeats = wall.len();
+    let cpu_measured = cpu.len() == repeats;
+    if !cpu_measured {
+        cpu = wall.clone();
+    }
+    let cpu_mean = cpu.iter().sum::<f64>() / repeats as f64;
     let timing = Timing {
-        wall_median: times[repeats / 2],
-        wall_min: times[0],
-        cpu_mean: cpu.unwrap_or(total) / repeats as f64,
-        cpu_measured: cpu.is_some(),
+        wall_median: median(&mut wall),
+        wall_min: wall[0],
+        cpu_median: median(&mut cpu),
+        cpu_mean,
+        cpu_measured,
         repeats,
     };
     (timing, work)
@@ -235,17 +253,23 @@ fn report(mode: &str, network: &str, steps: u64, (t, work): (Timing, Work)) {
         .map(|(name, n)| format!("\"{name}\":{n}"))
         .collect::<Vec<_>>()
         .join(",");
-    let clock = if t.cpu_measured { "thread_cpu" } else { "wall" };
+    let clock = if t.cpu_measured {
+        "thread_cpu_median"
+    } else {
+        "wall_median"
+    };
     println!(
         "{{\"tool\":\"flybrain\",\"mode\":\"{mode}\",\"network\":\"{network}\",\
          \"network_steps\":{steps},\"seconds\":{:.9},\"seconds_clock\":\"{clock}\",\
-         \"wall_seconds\":{:.9},\"wall_seconds_min\":{:.9},\"repeats\":{},\
-         \"steps_per_s\":{:.1},\"spikes\":{total},\"spikes_by_neuron\":{{{by_neuron}}},{}}}",
+         \"seconds_mean\":{:.9},\"wall_seconds\":{:.9},\"wall_seconds_min\":{:.9},\
+         \"repeats\":{},\"steps_per_s\":{:.1},\"spikes\":{total},\
+         \"spikes_by_neuron\":{{{by_neuron}}},{}}}",
+        t.cpu_median,
         t.cpu_mean,
         t.wall_median,
         t.wall_min,
         t.repeats,
-        steps as f64 / t.cpu_mean,
+        steps as f64 / t.cpu_median,
         work.extra
     );
 }
