@@ -22,7 +22,7 @@
 use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams};
 use crate::observer::Observer;
 use crate::scalar::{Coef, Scalar};
-use crate::stdp::{PlasticSynapses, StdpConfig, StdpDerived, StdpParams};
+use crate::stdp::{PlasticSynapses, StdpConfig, StdpDerived, StdpParams, TracesAtRest};
 use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseDerived, SynapseParams};
 
 /// Number of odor channels of the paper's network (Odor1, Odor2).
@@ -148,6 +148,8 @@ struct AtRest<const O: usize> {
     /// same inputs the next one would change nothing again, unless the weights' decay is
     /// due. Only looked for where neurons rest ([`Scalar::NEURONS_REST`]).
     quiet: bool,
+    /// The learning traces.
+    traces: TracesAtRest<O, 2>,
 }
 
 impl<const O: usize> Default for AtRest<O> {
@@ -158,6 +160,7 @@ impl<const O: usize> Default for AtRest<O> {
             odor_syn: [false; O],
             others_syn: [false; 4],
             quiet: false,
+            traces: TracesAtRest::default(),
         }
     }
 }
@@ -443,9 +446,13 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
             None => [true; 2],
             Some(theta) => [self.punishment_syn.s > theta, self.reward_syn.s > theta],
         };
-        let still = self
-            .plastic
-            .step(&self.stdp, &self.odor_spiked, &[esc, app], &ltp_open);
+        let still = self.plastic.step_unless_at_rest(
+            &self.stdp,
+            &self.odor_spiked,
+            &[esc, app],
+            &ltp_open,
+            &mut rest.traces,
+        );
         // A neuron's rest is set after its step only if the step left it unchanged (without
         // a spike), a synapse's likewise.
         rest.quiet = S::NEURONS_REST

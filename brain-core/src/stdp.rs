@@ -134,6 +134,23 @@ impl<S: Scalar> StdpParams<S> {
     }
 }
 
+/// Which traces of a [`PlasticSynapses`] are known to be at rest (see
+/// [`PlasticSynapses::step_unless_at_rest`]).
+#[derive(Clone, Copy, Debug)]
+pub struct TracesAtRest<const PRE: usize, const POST: usize> {
+    pre: [bool; PRE],
+    post: [bool; POST],
+}
+
+impl<const PRE: usize, const POST: usize> Default for TracesAtRest<PRE, POST> {
+    fn default() -> Self {
+        TracesAtRest {
+            pre: [false; PRE],
+            post: [false; POST],
+        }
+    }
+}
+
 /// A fully connected bank of plastic synapses from `PRE` neurons to `POST` neurons, with
 /// their STDP traces. Weight `w[i][j]` is from presynaptic `i` to postsynaptic `j`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -197,16 +214,37 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         post: &[bool; POST],
         ltp_open: &[bool; POST],
     ) -> bool {
+        self.step_unless_at_rest(p, pre, post, ltp_open, &mut TracesAtRest::default())
+    }
+
+    /// [`step`](Self::step), with the traces' decays skipped where they are known to give the
+    /// trace back bit for bit (`rest`: a trace whose last decay did, and which no spike has
+    /// raised since). `rest` must start as [`TracesAtRest::default`] and go with these
+    /// synapses and `p` only.
+    pub fn step_unless_at_rest(
+        &mut self,
+        p: &StdpParams<S>,
+        pre: &[bool; PRE],
+        post: &[bool; POST],
+        ltp_open: &[bool; POST],
+        rest: &mut TracesAtRest<PRE, POST>,
+    ) -> bool {
         let mut traces_kept = true;
-        for t in &mut self.pre_trace {
-            let next = p.pre_decay * *t;
-            traces_kept &= next.to_bits_u64() == t.to_bits_u64();
-            *t = next;
+        for (t, at_rest) in self.pre_trace.iter_mut().zip(&mut rest.pre) {
+            if !*at_rest {
+                let next = p.pre_decay * *t;
+                *at_rest = next.to_bits_u64() == t.to_bits_u64();
+                traces_kept &= *at_rest;
+                *t = next;
+            }
         }
-        for t in &mut self.post_trace {
-            let next = p.post_decay * *t;
-            traces_kept &= next.to_bits_u64() == t.to_bits_u64();
-            *t = next;
+        for (t, at_rest) in self.post_trace.iter_mut().zip(&mut rest.post) {
+            if !*at_rest {
+                let next = p.post_decay * *t;
+                *at_rest = next.to_bits_u64() == t.to_bits_u64();
+                traces_kept &= *at_rest;
+                *t = next;
+            }
         }
         // Without a spike no weight changes: every weight is already inside [0, w_max] (set,
         // initialised and decayed with the clip), so the clip alone would give it back
@@ -226,14 +264,16 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
                 }
             }
         }
-        for (t, &spiked) in self.pre_trace.iter_mut().zip(pre) {
+        for ((t, &spiked), at_rest) in self.pre_trace.iter_mut().zip(pre).zip(&mut rest.pre) {
             if spiked {
                 *t += S::ONE;
+                *at_rest = false;
             }
         }
-        for (t, &spiked) in self.post_trace.iter_mut().zip(post) {
+        for ((t, &spiked), at_rest) in self.post_trace.iter_mut().zip(post).zip(&mut rest.post) {
             if spiked {
                 *t += S::ONE;
+                *at_rest = false;
             }
         }
         let still = traces_kept && !spiked;
@@ -312,6 +352,44 @@ mod tests {
             // for dt ≤ 20.
             assert!((pair::<f64>(false, dt) + 0.05).abs() < 1e-12);
         }
+    }
+
+    /// `step_unless_at_rest` against `step`, bit for bit, over spikes of every neuron and
+    /// long silences; returns how many trace decays were skipped.
+    fn skipping_matches_stepping<S: Scalar>() -> usize {
+        let p = StdpParams::<S>::new(&StdpConfig::default());
+        let (mut plain, mut memo) = (
+            PlasticSynapses::<S, 2, 2>::new(&p),
+            PlasticSynapses::<S, 2, 2>::new(&p),
+        );
+        let mut rest = TracesAtRest::default();
+        let mut skipped = 0;
+        for t in 0..6000 {
+            let pre = [matches!(t, 10 | 12 | 3000), t == 1500];
+            let post = [matches!(t, 11 | 3001), t == 14];
+            skipped += rest.pre.iter().chain(&rest.post).filter(|&&r| r).count();
+            let a = plain.step(&p, &pre, &post, &[true, false]);
+            let b = memo.step_unless_at_rest(&p, &pre, &post, &[true, false], &mut rest);
+            assert_eq!(a, b, "still at {t}");
+            let bits = |s: &PlasticSynapses<S, 2, 2>| {
+                let mut v = [0u64; 8];
+                let mut n = 0;
+                s.for_each_state(|x| {
+                    v[n] = x.to_bits_u64();
+                    n += 1;
+                });
+                v
+            };
+            assert_eq!(bits(&plain), bits(&memo), "state at {t}");
+        }
+        skipped
+    }
+
+    #[test]
+    fn traces_at_rest_are_skipped_with_the_same_results() {
+        // In fixed point a trace stops at a few units of the last place after a silence.
+        assert!(skipping_matches_stepping::<Fixed>() > 10_000);
+        skipping_matches_stepping::<f64>();
     }
 
     #[test]
