@@ -230,21 +230,31 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         rest: &mut TracesAtRest<PRE, POST>,
     ) -> bool {
         let mut traces_kept = true;
+        // Only where state comes to rest (`Scalar::NEURONS_REST`): in f64 a trace's decay
+        // does not stop short of the subnormals, and the test would only cost.
         for (t, at_rest) in self.pre_trace.iter_mut().zip(&mut rest.pre) {
-            if !*at_rest {
-                let next = p.pre_decay * *t;
-                *at_rest = next.to_bits_u64() == t.to_bits_u64();
-                traces_kept &= *at_rest;
-                *t = next;
+            if S::NEURONS_REST && *at_rest {
+                continue;
             }
+            let next = p.pre_decay * *t;
+            let kept = next.to_bits_u64() == t.to_bits_u64();
+            traces_kept &= kept;
+            if S::NEURONS_REST {
+                *at_rest = kept;
+            }
+            *t = next;
         }
         for (t, at_rest) in self.post_trace.iter_mut().zip(&mut rest.post) {
-            if !*at_rest {
-                let next = p.post_decay * *t;
-                *at_rest = next.to_bits_u64() == t.to_bits_u64();
-                traces_kept &= *at_rest;
-                *t = next;
+            if S::NEURONS_REST && *at_rest {
+                continue;
             }
+            let next = p.post_decay * *t;
+            let kept = next.to_bits_u64() == t.to_bits_u64();
+            traces_kept &= kept;
+            if S::NEURONS_REST {
+                *at_rest = kept;
+            }
+            *t = next;
         }
         // Without a spike no weight changes: every weight is already inside [0, w_max] (set,
         // initialised and decayed with the clip), so the clip alone would give it back
@@ -267,13 +277,17 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         for ((t, &spiked), at_rest) in self.pre_trace.iter_mut().zip(pre).zip(&mut rest.pre) {
             if spiked {
                 *t += S::ONE;
-                *at_rest = false;
+                if S::NEURONS_REST {
+                    *at_rest = false;
+                }
             }
         }
         for ((t, &spiked), at_rest) in self.post_trace.iter_mut().zip(post).zip(&mut rest.post) {
             if spiked {
                 *t += S::ONE;
-                *at_rest = false;
+                if S::NEURONS_REST {
+                    *at_rest = false;
+                }
             }
         }
         let still = traces_kept && !spiked;
