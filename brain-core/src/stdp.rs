@@ -151,6 +151,49 @@ impl<const PRE: usize, const POST: usize> Default for TracesAtRest<PRE, POST> {
     }
 }
 
+/// One step of the traces' decay, skipping the traces known to be at rest (`at_rest`, only
+/// where state comes to rest, [`Scalar::NEURONS_REST`]: in f64 a trace's decay does not stop
+/// short of the subnormals, and the test would only cost). Returns whether every trace was
+/// given back bit for bit.
+#[inline(always)]
+fn decay_traces<S: Scalar, const K: usize>(
+    traces: &mut [S; K],
+    at_rest: &mut [bool; K],
+    decay: Coef<S>,
+) -> bool {
+    let mut all_kept = true;
+    for (t, at_rest) in traces.iter_mut().zip(at_rest) {
+        if S::NEURONS_REST && *at_rest {
+            continue;
+        }
+        let next = decay * *t;
+        let kept = next.to_bits_u64() == t.to_bits_u64();
+        all_kept &= kept;
+        if S::NEURONS_REST {
+            *at_rest = kept;
+        }
+        *t = next;
+    }
+    all_kept
+}
+
+/// Adds one to the trace of every neuron that spiked (which then is no longer at rest).
+#[inline(always)]
+fn raise_traces<S: Scalar, const K: usize>(
+    traces: &mut [S; K],
+    spiked: &[bool; K],
+    at_rest: &mut [bool; K],
+) {
+    for ((t, &spiked), at_rest) in traces.iter_mut().zip(spiked).zip(at_rest) {
+        if spiked {
+            *t += S::ONE;
+            if S::NEURONS_REST {
+                *at_rest = false;
+            }
+        }
+    }
+}
+
 /// A fully connected bank of plastic synapses from `PRE` neurons to `POST` neurons, with
 /// their STDP traces. Weight `w[i][j]` is from presynaptic `i` to postsynaptic `j`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -229,33 +272,8 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         ltp_open: &[bool; POST],
         rest: &mut TracesAtRest<PRE, POST>,
     ) -> bool {
-        let mut traces_kept = true;
-        // Only where state comes to rest (`Scalar::NEURONS_REST`): in f64 a trace's decay
-        // does not stop short of the subnormals, and the test would only cost.
-        for (t, at_rest) in self.pre_trace.iter_mut().zip(&mut rest.pre) {
-            if S::NEURONS_REST && *at_rest {
-                continue;
-            }
-            let next = p.pre_decay * *t;
-            let kept = next.to_bits_u64() == t.to_bits_u64();
-            traces_kept &= kept;
-            if S::NEURONS_REST {
-                *at_rest = kept;
-            }
-            *t = next;
-        }
-        for (t, at_rest) in self.post_trace.iter_mut().zip(&mut rest.post) {
-            if S::NEURONS_REST && *at_rest {
-                continue;
-            }
-            let next = p.post_decay * *t;
-            let kept = next.to_bits_u64() == t.to_bits_u64();
-            traces_kept &= kept;
-            if S::NEURONS_REST {
-                *at_rest = kept;
-            }
-            *t = next;
-        }
+        let pre_kept = decay_traces(&mut self.pre_trace, &mut rest.pre, p.pre_decay);
+        let post_kept = decay_traces(&mut self.post_trace, &mut rest.post, p.post_decay);
         // Without a spike no weight changes: every weight is already inside [0, w_max] (set,
         // initialised and decayed with the clip), so the clip alone would give it back
         // unchanged. Most network steps have no spike.
@@ -274,23 +292,9 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
                 }
             }
         }
-        for ((t, &spiked), at_rest) in self.pre_trace.iter_mut().zip(pre).zip(&mut rest.pre) {
-            if spiked {
-                *t += S::ONE;
-                if S::NEURONS_REST {
-                    *at_rest = false;
-                }
-            }
-        }
-        for ((t, &spiked), at_rest) in self.post_trace.iter_mut().zip(post).zip(&mut rest.post) {
-            if spiked {
-                *t += S::ONE;
-                if S::NEURONS_REST {
-                    *at_rest = false;
-                }
-            }
-        }
-        let still = traces_kept && !spiked;
+        raise_traces(&mut self.pre_trace, pre, &mut rest.pre);
+        raise_traces(&mut self.post_trace, post, &mut rest.post);
+        let still = pre_kept && post_kept && !spiked;
         if p.decay_period == 0 {
             return still;
         }
