@@ -206,35 +206,30 @@ pub struct FixedCoef {
 
 /// How [`FixedCoef::scale_halves`] computes `round(x · mantissa / 2^shift)`: each way gives
 /// the general formula's bits (tested at every shift); they differ in instructions on a
-/// 32-bit core.
+/// 32-bit core. Each kind's discriminant is its [`way`] number.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
 enum Kind {
     /// `shift ≥ 33` (every parameter below 0.25 in magnitude; a reduced shift of 32 is
     /// kept as twice the mantissa at 33): the product's high word, a rounding add and a
     /// shift.
-    High,
+    High = way::HIGH,
     /// `shift = 0` (an integer parameter): the saturated product.
-    Integer,
+    Integer = way::INTEGER,
     /// `mantissa = 1`, `shift` 1 to 31 (1/2, 1/4, ...): a rounding shift of `x`, no product.
-    PowerOfTwo,
+    PowerOfTwo = way::POWER_OF_TWO,
     /// `shift` 1 to 31 and `|mantissa| < 2^shift` (a parameter below 1 in magnitude, such
     /// as a decay factor): the product's two halves shifted apart; the result cannot leave
     /// the range of `x`, so it is not saturated.
-    Fraction,
+    Fraction = way::FRACTION,
     /// Any other `shift` from 1 to 31: the product's two halves shifted apart, saturated.
-    Split,
+    Split = way::SPLIT,
 }
 
 impl Kind {
-    /// The kind's number in [`way`].
+    /// The kind's number in [`way`] (its discriminant).
     const fn way(self) -> u8 {
-        match self {
-            Kind::High => way::HIGH,
-            Kind::Integer => way::INTEGER,
-            Kind::PowerOfTwo => way::POWER_OF_TWO,
-            Kind::Fraction => way::FRACTION,
-            Kind::Split => way::SPLIT,
-        }
+        self as u8
     }
 
     /// The kind numbered `way`; `None` for [`way::ANY`] (and any other number).
