@@ -250,18 +250,18 @@ impl Kind {
 /// one when it is compiled ([`Coef::times_by_way`]): fixed point's five (see
 /// [`FixedCoef`]); `f64` and `f32` have one, [`ANY`](way::ANY).
 pub mod way {
-    /// Whatever way the parameter takes, chosen at run time.
-    pub const ANY: u8 = 0;
     /// A parameter below 0.25 in magnitude: the product's high word.
-    pub const HIGH: u8 = 1;
+    pub const HIGH: u8 = 0;
     /// An integer parameter: the saturated product.
-    pub const INTEGER: u8 = 2;
+    pub const INTEGER: u8 = 1;
     /// A power of two from 1/2 down to 2⁻³¹: a rounding shift.
-    pub const POWER_OF_TWO: u8 = 3;
+    pub const POWER_OF_TWO: u8 = 2;
     /// Another parameter below 1 in magnitude: the product's halves, not saturated.
-    pub const FRACTION: u8 = 4;
+    pub const FRACTION: u8 = 3;
     /// Any other parameter: the product's halves, saturated.
-    pub const SPLIT: u8 = 5;
+    pub const SPLIT: u8 = 4;
+    /// Whatever way the parameter takes, chosen at run time.
+    pub const ANY: u8 = u8::MAX;
 }
 
 /// The largest exponent a [`FixedCoef`] uses; keeps `bits · mantissa` and the rounding term
