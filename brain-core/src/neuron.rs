@@ -101,43 +101,24 @@ pub struct NeuronParams<S: Scalar> {
     v0: S,
     dt: Coef<S>,
     substeps: u16,
-    /// Which compiled Euler step runs: chosen here from the parameters' ways, which cannot
+    /// Whether `k2`, `k1`, `a`, `b` and `dt` take the ways of the class-I neuron at `h = 0.5`
+    /// in fixed point ([`CLASS_ONE_WAYS`]), for which [`Izhikevich::step`] has an Euler step
+    /// of its own (docs/decisions/0010). Set from the parameters themselves, which cannot
     /// change afterwards (the fields are private).
-    kernel: Kernel,
+    class_one_ways: bool,
 }
 
-/// Which compiled Euler step [`Izhikevich::step`] runs: one for the ways ([`Coef::way`]) of
-/// the class-I neuron's parameters in fixed point, decided when [`NeuronParams`] are made, or
-/// one that finds each parameter's way at every product. The same bits either way; the first
-/// skips five choices an Euler step (docs/decisions/0010).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Kernel {
-    /// `k2`, `a`, `b` below 0.25 in magnitude, `k1` an integer, `dt` a power of two (the
-    /// class-I neuron at `h = 0.5`).
-    ClassOne,
-    /// Any parameters, and every arithmetic with one way to multiply.
-    Any,
-}
-
-impl Kernel {
-    /// The ways of [`Kernel::ClassOne`]'s `k2`, `k1`, `a`, `b` and `dt`.
-    const CLASS_ONE: [u8; 5] = [
-        way::HIGH,
-        way::INTEGER,
-        way::HIGH,
-        way::HIGH,
-        way::POWER_OF_TWO,
-    ];
-
-    /// The kernel for parameters `k2`, `k1`, `a`, `b`, `dt` of these ways.
-    fn for_ways(ways: [u8; 5]) -> Kernel {
-        if ways == Self::CLASS_ONE {
-            Kernel::ClassOne
-        } else {
-            Kernel::Any
-        }
-    }
-}
+/// The ways to multiply ([`Coef::way`]) of `k2`, `k1`, `a`, `b` and `dt` for which the Euler
+/// step is compiled with them: `k2`, `a`, `b` below 0.25 in magnitude, `k1` an integer, `dt`
+/// a power of two. The same bits as choosing at every product; five choices fewer an Euler
+/// step.
+const CLASS_ONE_WAYS: [u8; 5] = [
+    way::HIGH,
+    way::INTEGER,
+    way::HIGH,
+    way::HIGH,
+    way::POWER_OF_TWO,
+];
 
 /// The values a [`NeuronConfig`] derives, computed once in `f64`
 /// (at compile time for a [`PreparedConfig`](crate::brain::PreparedConfig)).
@@ -190,7 +171,7 @@ impl<S: Scalar> NeuronParams<S> {
             v0: S::from_f64(cfg.v0),
             dt,
             substeps,
-            kernel: Kernel::for_ways([k2.way(), k1.way(), a.way(), b.way(), dt.way()]),
+            class_one_ways: [k2.way(), k1.way(), a.way(), b.way(), dt.way()] == CLASS_ONE_WAYS,
         }
     }
 }
@@ -260,7 +241,7 @@ impl<S: Scalar> Izhikevich<S> {
     fn euler_step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
         use way::ANY;
         #[cfg(target_pointer_width = "32")]
-        if p.kernel == Kernel::ClassOne {
+        if p.class_one_ways {
             use way::{HIGH, INTEGER, POWER_OF_TWO};
             return self.euler_step_by::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(p, i);
         }
@@ -269,7 +250,7 @@ impl<S: Scalar> Izhikevich<S> {
 
     /// [`euler_step`](Self::euler_step) with `k2`, `k1`, `a`, `b` and `dt` multiplied the ways
     /// `K2`, `K1`, `A`, `B` and `DT` ([`Coef::times_by_way`]), each the parameter's own way or
-    /// `way::ANY` ([`Kernel`]).
+    /// `way::ANY` ([`CLASS_ONE_WAYS`]).
     ///
     /// Out of line on 32-bit targets, on purpose: each parameter is loaded where it is used,
     /// once per Euler step. Inlined into [`step`](Self::step)'s loop, the compiler hoists all
@@ -307,25 +288,22 @@ mod tests {
 
     #[test]
     fn the_class_one_neuron_in_fixed_point_has_its_own_euler_step() {
-        let kernel = |cfg: &NeuronConfig| NeuronParams::<Fixed>::new(cfg).kernel;
-        assert_eq!(kernel(&NeuronConfig::CLASS_1), Kernel::ClassOne);
+        let own = |cfg: &NeuronConfig| NeuronParams::<Fixed>::new(cfg).class_one_ways;
+        assert!(own(&NeuronConfig::CLASS_1));
         // k1 = 4.1 is not an integer; four sub-steps make dt = 1/8, still a power of two.
-        assert_eq!(kernel(&NeuronConfig::CLASS_1_VARIANT), Kernel::Any);
+        assert!(!own(&NeuronConfig::CLASS_1_VARIANT));
         let fine = NeuronConfig {
             substeps: 4,
             ..NeuronConfig::CLASS_1
         };
-        assert_eq!(kernel(&fine), Kernel::ClassOne);
+        assert!(own(&fine));
         let odd_step = NeuronConfig {
             h: 0.3,
             ..NeuronConfig::CLASS_1
         };
-        assert_eq!(kernel(&odd_step), Kernel::Any);
+        assert!(!own(&odd_step));
         // One way to multiply in f64: the general step.
-        assert_eq!(
-            NeuronParams::<f64>::new(&NeuronConfig::CLASS_1).kernel,
-            Kernel::Any
-        );
+        assert!(!NeuronParams::<f64>::new(&NeuronConfig::CLASS_1).class_one_ways);
     }
 
     /// `step_unless_at_rest` against `step`, bit for bit, over held inputs (rest, a spiking
