@@ -14,6 +14,7 @@
 //! - Battery: drains per metre driven and per robot step.
 
 use brain_core::io::{Detection, Level, MotorCommand, Odometry, SONARS, SensorFrame, contact};
+use core::f64::consts::{PI, TAU};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -282,18 +283,21 @@ fn gaussian(rng: &mut Xoshiro256PlusPlus) -> f64 {
 
 /// Wraps an angle to (−π, π].
 pub fn wrap(a: f64) -> f64 {
-    use core::f64::consts::PI;
     if a > -PI && a <= PI {
-        // What the rest gives such an angle (|a| < 2π, so a % 2π is a), without the
+        // What the remainder gives such an angle (|a| < 2π, so a % 2π is a), without the
         // division: most angles are in range already.
         return a;
     }
-    let t = core::f64::consts::TAU;
-    let mut r = a % t;
-    if r > core::f64::consts::PI {
-        r -= t;
-    } else if r <= -core::f64::consts::PI {
-        r += t;
+    wrap_by_remainder(a)
+}
+
+/// [`wrap`] by the remainder of a division by 2π, for every angle.
+fn wrap_by_remainder(a: f64) -> f64 {
+    let mut r = a % TAU;
+    if r > PI {
+        r -= TAU;
+    } else if r <= -PI {
+        r += TAU;
     }
     r
 }
@@ -942,18 +946,6 @@ fn ray_circle(x: f64, y: f64, dx: f64, dy: f64, cx: f64, cy: f64, r: f64) -> Opt
 #[cfg(test)]
 mod tests {
     use super::*;
-    use core::f64::consts::{PI, TAU};
-
-    /// `wrap` without its shortcut for angles in range.
-    fn wrap_by_remainder(a: f64) -> f64 {
-        let mut r = a % TAU;
-        if r > PI {
-            r -= TAU;
-        } else if r <= -PI {
-            r += TAU;
-        }
-        r
-    }
 
     #[test]
     fn wrap_gives_the_remainders_bits_for_every_angle() {
