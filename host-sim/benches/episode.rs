@@ -32,8 +32,8 @@ fn frame() -> SensorFrame {
 const EPISODE_STEPS: u32 = 333;
 
 /// One robot step of `brain` under `frame`, timed over runs of [`EPISODE_STEPS`] robot steps
-/// from the brain's initial state (the restart, a copy of the brain, is timed too: about
-/// 1 % of a step).
+/// from the brain's initial state (the restart, one copy of the brain every
+/// [`EPISODE_STEPS`] robot steps, is timed with them).
 fn bench_brain<S: Scalar>(c: &mut Criterion, name: &str, brain: Brain<S, 2>, frame: &SensorFrame) {
     let mut current = brain.clone();
     let mut steps = 0;
