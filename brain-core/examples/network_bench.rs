@@ -234,9 +234,10 @@ fn time<F: FnMut() -> Work>(mut f: F, min_seconds: f64) -> (Timing, Work) {
         cpu = wall.clone();
     }
     let cpu_mean = cpu.iter().sum::<f64>() / repeats as f64;
+    let wall_min = wall.iter().copied().fold(f64::INFINITY, f64::min);
     let timing = Timing {
         wall_median: median(&mut wall),
-        wall_min: wall[0],
+        wall_min,
         cpu_median: median(&mut cpu),
         cpu_mean,
         cpu_measured,
