@@ -209,6 +209,28 @@ fn ramp(v: f64, want: f64, accel: f64, decel: f64, dt: f64) -> f64 {
     (want - v).clamp(-limit, limit)
 }
 
+/// `top.min(sqrt(2 · decel · |left|))`: the speed of a trapezoidal profile `left` short of
+/// its target, the top speed until braking at `decel` must begin. Bit for bit that formula,
+/// without the square root while the profile cruises (most ticks of a drive): where
+/// `x = 2 · decel · |left|` exceeds `top² · CRUISE_MARGIN` as computed, it exceeds the
+/// exact `top²` (two roundings take away less than the margin adds), so the exact root of
+/// `x` exceeds `top`, and its correctly rounded root is at least `top`, which is then the
+/// minimum. Everything else (NaN, infinities, a `top` too small for its square to be a
+/// normal number, `x` near `top²`) takes the root.
+fn profile_speed(top: f64, decel: f64, left: f64) -> f64 {
+    /// `1 + 2⁻²⁰`: far more than the two roundings of `top · top · CRUISE_MARGIN` (2⁻⁵² at
+    /// most).
+    const CRUISE_MARGIN: f64 = 1.0 + 1.0 / 1_048_576.0;
+    /// Above this a square is a normal number (`f64::MIN_POSITIVE` is 2.2·10⁻³⁰⁸).
+    const SMALLEST_TOP: f64 = 1e-150;
+    let x = 2.0 * decel * left.abs();
+    if top >= SMALLEST_TOP && x > top * top * CRUISE_MARGIN {
+        top
+    } else {
+        top.min(libm::sqrt(x))
+    }
+}
+
 /// The world.
 #[derive(Clone, Debug)]
 pub struct World {
@@ -550,7 +572,7 @@ impl World {
             if left.abs() < 1e-4 && w.abs() < ROT_ACCEL * dt {
                 break;
             }
-            let want = left.signum() * MAX_ROT_SPEED.min(libm::sqrt(2.0 * ROT_ACCEL * left.abs()));
+            let want = left.signum() * profile_speed(MAX_ROT_SPEED, ROT_ACCEL, left);
             w += (want - w).clamp(-ROT_ACCEL * dt, ROT_ACCEL * dt);
             // Never overshoot the last bit.
             if (w * dt).abs() > left.abs() {
@@ -575,7 +597,7 @@ impl World {
             if left.abs() < 0.5 && v.abs() < DECEL * dt {
                 break;
             }
-            let want = left.signum() * top.min(libm::sqrt(2.0 * DECEL * left.abs()));
+            let want = left.signum() * profile_speed(top, DECEL, left);
             let limit = if want.abs() > v.abs() {
                 ACCEL * dt
             } else {
@@ -654,8 +676,7 @@ impl World {
                     d.v = 0.0;
                 } else {
                     let top = d.trans_max.clamp(0.0, MAX_SPEED);
-                    let want =
-                        left.signum() * top.min(libm::sqrt(2.0 * d.trans_decel * left.abs()));
+                    let want = left.signum() * profile_speed(top, d.trans_decel, left);
                     d.v += ramp(d.v, want, d.trans_accel, d.trans_decel, dt);
                     if (d.v * dt).abs() > left.abs() {
                         d.v = left / dt;
@@ -675,7 +696,7 @@ impl World {
                     d.w = 0.0;
                 } else {
                     let top = d.rot_max.clamp(0.0, MAX_ROT_SPEED);
-                    let want = left.signum() * top.min(libm::sqrt(2.0 * d.rot_decel * left.abs()));
+                    let want = left.signum() * profile_speed(top, d.rot_decel, left);
                     d.w += ramp(d.w, want, d.rot_accel, d.rot_decel, dt);
                     if (d.w * dt).abs() > left.abs() {
                         d.w = left / dt;
@@ -966,6 +987,59 @@ mod tests {
         for a in angles {
             assert_eq!(wrap(a).to_bits(), wrap_by_remainder(a).to_bits(), "{a:e}");
         }
+    }
+
+    #[test]
+    fn the_profile_speed_gives_the_square_roots_bits() {
+        let plain = |top: f64, decel: f64, left: f64| top.min(libm::sqrt(2.0 * decel * left.abs()));
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let near = |x: f64| {
+            [
+                f64::from_bits(x.to_bits() - 1),
+                x,
+                f64::from_bits(x.to_bits() + 1),
+            ]
+        };
+        let mut cases = Vec::new();
+        for top in [
+            MAX_SPEED,
+            300.0,
+            MAX_ROT_SPEED,
+            1.0,
+            1e-150,
+            1e-160,
+            1e-320,
+            1e200,
+        ] {
+            for decel in [DECEL, ROT_ACCEL, 1.0, -1.0] {
+                // Where the root crosses `top`: |left| = top² / (2 decel), and its neighbours.
+                let edge = top * top / (2.0 * decel);
+                cases.extend(near(edge).into_iter().map(|left| (top, decel, left)));
+                cases.extend((0..20_000).map(|_| {
+                    let left = (uniform(&mut rng) - 0.5) * 4.0 * edge.abs().max(1e-300);
+                    (top, decel, left)
+                }));
+            }
+        }
+        for x in [0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            cases.extend([
+                (x, DECEL, 100.0),
+                (MAX_SPEED, x, 100.0),
+                (MAX_SPEED, DECEL, x),
+            ]);
+        }
+        let cruising = cases
+            .iter()
+            .filter(|&&(t, d, l)| profile_speed(t, d, l) == t)
+            .count();
+        for (top, decel, left) in cases {
+            assert_eq!(
+                profile_speed(top, decel, left).to_bits(),
+                plain(top, decel, left).to_bits(),
+                "top {top:e}, decel {decel:e}, left {left:e}"
+            );
+        }
+        assert!(cruising > 100_000, "{cruising} cases at the top speed");
     }
 
     #[test]
