@@ -234,14 +234,15 @@ impl<S: Scalar> Izhikevich<S> {
 
     /// One Euler step of length `h / substeps`; returns whether it ended in a spike.
     ///
-    /// The compiled ways matter on 32-bit targets only: elsewhere every product takes one way
-    /// ([`FixedCoef::scale`](crate::scalar::FixedCoef::scale)), and a second copy of the
-    /// inlined step made the host's f64 robot step 6 % slower.
+    /// The step compiled for the class-I ways exists only in an arithmetic that has ways
+    /// ([`Scalar::HAS_WAYS`]): in `f64` a second copy of the inlined step, never taken, made
+    /// the host's robot step 6 % slower. In fixed point it is the Cortex-M's step, and on a
+    /// 64-bit host it takes the 64-bit forms of the ways: the fixed-point MB and BSN of
+    /// `network_bench` 15–18 % faster.
     #[inline(always)]
     fn euler_step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
         use way::ANY;
-        #[cfg(target_pointer_width = "32")]
-        if p.class_one_ways {
+        if S::HAS_WAYS && p.class_one_ways {
             use way::{HIGH, INTEGER, POWER_OF_TWO};
             return self.euler_step_by::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(p, i);
         }

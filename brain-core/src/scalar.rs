@@ -100,6 +100,12 @@ pub trait Scalar:
     fn mul_coef(self, c: Self::CoefRepr) -> Self;
     /// The parameter's value in this arithmetic (rounded to nearest).
     fn coef_value(c: Self::CoefRepr) -> Self;
+    /// Whether this arithmetic multiplies by a parameter in more than one way ([`way`]), so
+    /// that model code compiled for its parameters' ways ([`Coef::times_by_way`]) is a
+    /// different, cheaper computation of the same bits. Where it is `false`, that code is
+    /// not compiled at all: a second copy of a step would only cost flash and, inlined on a
+    /// host, speed (docs/decisions/0010).
+    const HAS_WAYS: bool = false;
     /// Which way (a [`way`] number) [`mul_coef`](Self::mul_coef) multiplies by `c`;
     /// [`way::ANY`] in an arithmetic with one way.
     #[inline]
@@ -233,7 +239,6 @@ impl Kind {
     }
 
     /// The kind numbered `way`; `None` for [`way::ANY`] (and any other number).
-    #[cfg_attr(not(target_pointer_width = "32"), allow(dead_code))]
     const fn of_way(way: u8) -> Option<Kind> {
         match way {
             way::HIGH => Some(Kind::High),
@@ -365,6 +370,30 @@ impl FixedCoef {
         Fixed::from_bits(saturate_bits(rounded))
     }
 
+    /// [`scale_wide`](Self::scale_wide) the way `kind` says: the same product, saturated
+    /// only where it can leave the range, and not multiplied for a power of two. Every shift
+    /// and sum wraps, so a kind that is not the parameter's gives a wrong product, never a
+    /// panic.
+    #[cfg_attr(target_pointer_width = "32", allow(dead_code))]
+    #[inline(always)]
+    fn wide_by(self, kind: Kind, x: Fixed) -> Fixed {
+        let s = self.shift as u32;
+        let round = |wide: i64| {
+            let half = 1i64.wrapping_shl(s.wrapping_sub(1));
+            wide.wrapping_add(half).wrapping_shr(s)
+        };
+        let wide = (x.to_bits() as i64) * (self.mantissa as i64);
+        match kind {
+            // The bounds of `halves_by`: |wide| < 2⁶¹ and s ≥ 33 (High), |mantissa| < 2^s
+            // (Fraction) keep the rounded quotient inside an i32.
+            Kind::High | Kind::Fraction => Fixed::from_bits(round(wide) as i32),
+            // mantissa = 1: (x + 2^(s−1)) >> s, |x| < 2³¹ and s ≥ 1.
+            Kind::PowerOfTwo => Fixed::from_bits(round(x.to_bits() as i64) as i32),
+            Kind::Integer => Fixed::from_bits(saturate_bits(wide)),
+            Kind::Split => Fixed::from_bits(saturate_bits(round(wide))),
+        }
+    }
+
     /// [`scale`](Self::scale) on 32-bit words: what a 32-bit core (Cortex-M) runs, where a
     /// variable 64-bit shift is a branchy sequence of a dozen instructions.
     #[inline(always)]
@@ -385,7 +414,10 @@ impl FixedCoef {
         }
         #[cfg(not(target_pointer_width = "32"))]
         {
-            self.scale_wide(x)
+            match Kind::of_way(WAY) {
+                Some(kind) => self.wide_by(kind, x),
+                None => self.scale_wide(x),
+            }
         }
     }
 
@@ -686,6 +718,7 @@ impl Scalar for Fixed {
     }
 
     type CoefRepr = FixedCoef;
+    const HAS_WAYS: bool = true;
 
     #[inline]
     fn coef_repr(x: f64) -> FixedCoef {
@@ -890,6 +923,7 @@ mod tests {
                     let r = scale_reference(m, shift, x);
                     assert_eq!(c.scale_halves(x), r, "{m} >> {shift}, {x:?}");
                     assert_eq!(c.scale_wide(x), r, "{m} >> {shift}, {x:?}");
+                    assert_eq!(c.wide_by(c.kind, x), r, "{m} >> {shift}, {x:?}");
                 }
             }
             for k in 0..20_000 {
@@ -901,6 +935,7 @@ mod tests {
                 let r = scale_reference(m, shift, x);
                 assert_eq!(c.scale_halves(x), r, "{m} >> {shift}, {x:?}");
                 assert_eq!(c.scale_wide(x), r, "{m} >> {shift}, {x:?}");
+                assert_eq!(c.wide_by(c.kind, x), r, "{m} >> {shift}, {x:?}");
             }
         }
     }
@@ -927,9 +962,9 @@ mod tests {
                 let c = FixedCoef::from_parts(m, shift);
                 for x in xs {
                     for kind in kinds {
-                        let product = c.halves_by(kind, x);
+                        let products = [c.halves_by(kind, x), c.wide_by(kind, x)];
                         if kind == c.kind {
-                            assert_eq!(product, scale_reference(m, shift, x));
+                            assert_eq!(products, [scale_reference(m, shift, x); 2]);
                         }
                     }
                 }

@@ -108,7 +108,9 @@ impl<S: Scalar> AlphaSynapse<S> {
     /// Advances one network step, given whether the presynaptic neuron spiked.
     #[inline]
     pub fn step(&mut self, p: &SynapseParams<S>, spiked: bool) {
-        // The compiled ways matter on 32-bit targets only (as for the neuron's Euler step).
+        // Compiled on 32-bit targets only. On a 64-bit host this step compiled for its ways
+        // gained nothing in fixed point and made the f64 MB 7 % slower (`network_bench`),
+        // where the neuron's gains fixed point 15–18 % and costs f64 nothing.
         #[cfg(target_pointer_width = "32")]
         if p.usual_ways {
             use way::{FRACTION, HIGH, SPLIT};
