@@ -1,6 +1,6 @@
 //! The host half of `cargo xtask perf`: the release binaries timed on this machine.
 //!
-//! - the rescue episode in-process, robot steps per second (`host-sim throughput`, 20
+//! - the rescue episode in-process, robot steps per second (`host-sim throughput`, 200
 //!   episodes on one thread: physics, sensors and the brain);
 //! - a batch of 1000 rescue seeds on all cores (`host-sim batch`), episodes per second;
 //! - the MB and BSN networks alone, 10,000 network steps each, flybrain `f64` and `Fixed`
@@ -17,8 +17,9 @@ use serde_json::Value;
 
 /// Seeds of the batch.
 const BATCH_SEEDS: u32 = 1000;
-/// Episodes of the in-process throughput.
-const EPISODES: u32 = 20;
+/// Episodes of the in-process throughput: 200 (about 2 s), where 20 took 0.2 s and read
+/// anywhere from 25,000 to 46,000 robot steps per second on a shared 2-core machine.
+const EPISODES: u32 = 200;
 
 fn run(what: &str, cmd: &mut Command) -> Result<String, String> {
     println!("xtask: {what}");
