@@ -968,19 +968,22 @@ fn ray_circle(x: f64, y: f64, dx: f64, dy: f64, cx: f64, cy: f64, r: f64) -> Opt
 mod tests {
     use super::*;
 
+    /// `x` and the two numbers next to it (by their bits: 0's lower neighbour is a NaN).
+    fn neighbours(x: f64) -> [f64; 3] {
+        let bits = x.to_bits();
+        [
+            f64::from_bits(bits.wrapping_sub(1)),
+            x,
+            f64::from_bits(bits.wrapping_add(1)),
+        ]
+    }
+
     #[test]
     fn wrap_gives_the_remainders_bits_for_every_angle() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
-        let near = |x: f64| {
-            [
-                f64::from_bits(x.to_bits() - 1),
-                x,
-                f64::from_bits(x.to_bits() + 1),
-            ]
-        };
         let mut angles: Vec<f64> = [PI, -PI, TAU, -TAU, 3.0 * PI, 1e-300, 1e300]
             .into_iter()
-            .flat_map(near)
+            .flat_map(neighbours)
             .collect();
         angles.extend([0.0, -0.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
         angles.extend((0..100_000).map(|_| (uniform(&mut rng) - 0.5) * 8.0 * PI));
@@ -993,13 +996,6 @@ mod tests {
     fn the_profile_speed_gives_the_square_roots_bits() {
         let plain = |top: f64, decel: f64, left: f64| top.min(libm::sqrt(2.0 * decel * left.abs()));
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
-        let near = |x: f64| {
-            [
-                f64::from_bits(x.to_bits() - 1),
-                x,
-                f64::from_bits(x.to_bits() + 1),
-            ]
-        };
         let mut cases = Vec::new();
         for top in [
             MAX_SPEED,
@@ -1014,7 +1010,7 @@ mod tests {
             for decel in [DECEL, ROT_ACCEL, 1.0, -1.0] {
                 // Where the root crosses `top`: |left| = top² / (2 decel), and its neighbours.
                 let edge = top * top / (2.0 * decel);
-                cases.extend(near(edge).into_iter().map(|left| (top, decel, left)));
+                cases.extend(neighbours(edge).into_iter().map(|left| (top, decel, left)));
                 cases.extend((0..20_000).map(|_| {
                     let left = (uniform(&mut rng) - 0.5) * 4.0 * edge.abs().max(1e-300);
                     (top, decel, left)
