@@ -108,11 +108,12 @@ impl<S: Scalar> AlphaSynapse<S> {
     /// Advances one network step, given whether the presynaptic neuron spiked.
     #[inline]
     pub fn step(&mut self, p: &SynapseParams<S>, spiked: bool) {
-        // Compiled on 32-bit targets only. On a 64-bit host this step compiled for its ways
-        // gained nothing in fixed point and made the f64 MB 7 % slower (`network_bench`),
-        // where the neuron's gains fixed point 15–18 % and costs f64 nothing.
+        // Compiled on 32-bit targets only, in an arithmetic with ways (`Scalar::HAS_WAYS`).
+        // On a 64-bit host this step compiled for its ways gained nothing in fixed point and
+        // made the f64 MB 7 % slower (`network_bench`), where the neuron's gains fixed point
+        // 15–18 % and costs f64 nothing.
         #[cfg(target_pointer_width = "32")]
-        if p.usual_ways {
+        if S::HAS_WAYS && p.usual_ways {
             use way::{FRACTION, HIGH, SPLIT};
             self.step_by::<FRACTION, SPLIT, HIGH>(p, spiked);
             return;
