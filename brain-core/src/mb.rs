@@ -363,7 +363,7 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
                 // The step would leave every state variable as it is (no spike, nothing
                 // moves: the inputs are held for the robot step, and the pre-motor currents
                 // come from unchanged activations and weights).
-                self.plastic.step_still(&self.stdp);
+                self.plastic.count_towards_decay(&self.stdp);
                 self.network_steps = self.network_steps.wrapping_add(1);
                 skipped += 1;
             } else {

@@ -249,7 +249,7 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
     /// *still*: no spike, no decay, and every trace's decay gave the trace back bit for bit
     /// (in fixed point a trace stops at a few units of the last place after a silence). A
     /// still step's successor without spikes and without the decay is still too, and
-    /// changes nothing but the decay's count ([`step_still`](Self::step_still)).
+    /// changes nothing but the decay's count ([`count_towards_decay`](Self::count_towards_decay)).
     pub fn step(
         &mut self,
         p: &StdpParams<S>,
@@ -294,19 +294,15 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         }
         raise_traces(&mut self.pre_trace, pre, &mut rest.pre);
         raise_traces(&mut self.post_trace, post, &mut rest.post);
-        let still = pre_kept && post_kept && !spiked;
-        if p.decay_period == 0 {
-            return still;
-        }
-        self.steps_since_decay += 1;
-        if self.steps_since_decay >= p.decay_period {
+        if self.decay_due(p) {
             self.steps_since_decay = 0;
             for w in self.w.iter_mut().flatten() {
                 *w = (p.keep * *w).clamp_to(S::ZERO, p.w_max);
             }
             return false;
         }
-        still
+        self.count_towards_decay(p);
+        pre_kept && post_kept && !spiked
     }
 
     /// Whether the next [`step`](Self::step) applies the periodic decay.
@@ -315,11 +311,12 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         p.decay_period != 0 && self.steps_since_decay + 1 >= p.decay_period
     }
 
-    /// What [`step`](Self::step) does after a still step, without spikes and when the decay
-    /// is not [due](Self::decay_due): it counts the step towards the decay, and the weights
-    /// and traces stay as they are.
+    /// Counts a step without the decay towards the next one (there is none without a
+    /// period). This is all that [`step`](Self::step) does after a still step, without
+    /// spikes and when the decay is not [due](Self::decay_due): the weights and traces stay
+    /// as they are.
     #[inline]
-    pub fn step_still(&mut self, p: &StdpParams<S>) {
+    pub fn count_towards_decay(&mut self, p: &StdpParams<S>) {
         if p.decay_period != 0 {
             self.steps_since_decay += 1;
         }
