@@ -209,6 +209,14 @@ fn ramp(v: f64, want: f64, accel: f64, decel: f64, dt: f64) -> f64 {
     (want - v).clamp(-limit, limit)
 }
 
+/// Whether a move of `ds` along a heading leaves the position `(x, y)` as it is, bit for bit,
+/// so that the heading's sine and cosine need not be computed (turning in place): `ds` is
+/// zero, so every term it multiplies by the (finite) sine or cosine is ±0, and `x + ±0` is
+/// `x` for `x` not zero (`0 + −0` would be `+0`).
+fn stays_put(ds: f64, x: f64, y: f64) -> bool {
+    ds == 0.0 && x != 0.0 && y != 0.0
+}
+
 /// `top.min(sqrt(2 · decel · |left|))`: the speed of a trapezoidal profile `left` short of
 /// its target, the top speed until braking at `decel` must begin. Bit for bit that formula,
 /// without the square root while the profile cruises (most ticks of a drive): where
@@ -492,8 +500,7 @@ impl World {
         let (ex, ey, eth) = self.odom_error;
         let (x, y, th) = self.odom;
         let th = th + dth * (1.0 + eth);
-        self.odom = if ds == 0.0 && x != 0.0 && y != 0.0 {
-            // Turning in place: x + ±0 is x (x not zero), without the sine and cosine.
+        self.odom = if stays_put(ds, x, y) {
             (x, y, th)
         } else {
             let (s, c) = self.odom_trig.get(th, libm::sincos);
@@ -524,12 +531,11 @@ impl World {
 
     fn tick_motion(&mut self, v: f64, w: f64) -> bool {
         let dt = self.tick;
-        let th = self.pose.th + w * dt;
-        let mid = self.pose.th + w * dt / 2.0;
+        let (step, turn) = (v * dt, w * dt);
+        let th = self.pose.th + turn;
+        let mid = self.pose.th + turn / 2.0;
         let (x, y) = (self.pose.x, self.pose.y);
-        let step = v * dt;
-        let (x, y) = if step == 0.0 && x != 0.0 && y != 0.0 {
-            // Turning in place: x + ±0 is x (x not zero), without the cosine and sine.
+        let (x, y) = if stays_put(step, x, y) {
             (x, y)
         } else {
             let (c, s) = self.heading_trig.get(mid, |a| (libm::cos(a), libm::sin(a)));
@@ -538,7 +544,7 @@ impl World {
         let next = Pose { x, y, th: wrap(th) };
         // The exact test only where the bounding circle may touch something; elsewhere no
         // tick can collide (same trajectory, fewer tests).
-        self.free_mm -= (v * dt).abs();
+        self.free_mm -= step.abs();
         if self.free_mm <= 0.0 {
             if self.collides(&next) {
                 return false;
@@ -546,7 +552,7 @@ impl World {
             self.free_mm = self.clearance(&next);
         }
         self.pose = next;
-        self.odometry_step(v * dt, w * dt);
+        self.odometry_step(step, turn);
         true
     }
 
