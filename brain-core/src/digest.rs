@@ -41,13 +41,13 @@ impl Digest {
         // bytes are one multiplication by a power of PRIME, the same digest for less work
         // (a zero word is one multiplication instead of eight).
         let bytes = (71 - w.leading_zeros() as usize) / 8;
-        let mut rest = w;
+        // The state in a local: through `self`, a Cortex-M3 stored it back after every byte.
+        let (mut h, mut rest) = (self.0, w);
         for _ in 0..bytes {
-            self.0 ^= rest & 0xff;
-            self.0 = self.0.wrapping_mul(PRIME);
+            h = (h ^ (rest & 0xff)).wrapping_mul(PRIME);
             rest >>= 8;
         }
-        self.0 = self.0.wrapping_mul(PRIME_POW[8 - bytes]);
+        self.0 = h.wrapping_mul(PRIME_POW[8 - bytes]);
     }
 
     /// The digest value.
