@@ -208,6 +208,43 @@ pub struct FixedCoef {
     mantissa: i32,
     shift: u8,
     kind: Kind,
+    /// The exponent of the rounding term the kind adds: `shift − 33` for `Kind::High`,
+    /// `shift − 1` for the others that shift (0 for `Kind::Integer`, which does not round).
+    round: Shift,
+    /// The shift that ends the kind's product: `shift − 32` for `Kind::High` (it shifts the
+    /// high word), `shift` for the others.
+    down: Shift,
+}
+
+/// A shift amount from 0 to 31, as a type whose values are just those: a shift by one
+/// (`wrapping_shl`, `wrapping_shr`) then needs no masking of its amount, which a Cortex-M3
+/// would do with an instruction of its own in every product (the compiler knows an enum's
+/// range where it loads one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+#[rustfmt::skip]
+enum Shift {
+    S0, S1, S2, S3, S4, S5, S6, S7, S8, S9, S10, S11, S12, S13, S14, S15,
+    S16, S17, S18, S19, S20, S21, S22, S23, S24, S25, S26, S27, S28, S29, S30, S31,
+}
+
+impl Shift {
+    /// `n` modulo 32.
+    const fn of(n: u32) -> Shift {
+        use Shift::*;
+        #[rustfmt::skip]
+        const ALL: [Shift; 32] = [
+            S0, S1, S2, S3, S4, S5, S6, S7, S8, S9, S10, S11, S12, S13, S14, S15,
+            S16, S17, S18, S19, S20, S21, S22, S23, S24, S25, S26, S27, S28, S29, S30, S31,
+        ];
+        ALL[(n % 32) as usize]
+    }
+
+    /// The amount.
+    #[inline(always)]
+    const fn get(self) -> u32 {
+        self as u32
+    }
 }
 
 /// How [`FixedCoef::scale_halves`] computes `round(x · mantissa / 2^shift)`: each way gives
@@ -335,10 +372,17 @@ impl FixedCoef {
         } else {
             Kind::Split
         };
+        let (round, down) = match kind {
+            Kind::High => (shift - 33, shift - 32),
+            Kind::Integer => (0, 0),
+            _ => (shift - 1, shift),
+        };
         FixedCoef {
             mantissa,
             shift: shift as u8,
             kind,
+            round: Shift::of(round),
+            down: Shift::of(down),
         }
     }
 
@@ -432,7 +476,7 @@ impl FixedCoef {
     /// parameter's own kind every shift is in range.
     #[inline(always)]
     fn halves_by(self, kind: Kind, x: Fixed) -> Fixed {
-        let s = self.shift as u32;
+        let (round, down) = (self.round.get(), self.down.get());
         match kind {
             Kind::High => {
                 // |wide| < 2³¹ · 2³¹ = 2⁶², so the rounded quotient is below 2²⁹ in magnitude
@@ -440,15 +484,15 @@ impl FixedCoef {
                 // >> (s − 32) (floor division composes). With s ≥ 33 the rounding term is a
                 // multiple of 2³², so it is added to the high word alone.
                 let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-                let hi = ((wide >> 32) as i32).wrapping_add(1i32.wrapping_shl(s.wrapping_sub(33)));
-                Fixed::from_bits(hi.wrapping_shr(s.wrapping_sub(32)))
+                let hi = ((wide >> 32) as i32).wrapping_add(1i32.wrapping_shl(round));
+                Fixed::from_bits(hi.wrapping_shr(down))
             }
             Kind::PowerOfTwo => {
                 // x = q · 2^s + r with 0 ≤ r < 2^s: floor((x + 2^(s−1)) / 2^s) = q + [r ≥
                 // 2^(s−1)], and that comparison is bit s − 1 of x. |q| < 2³⁰: no overflow.
                 let bits = x.to_bits();
-                let round = bits.wrapping_shr(s.wrapping_sub(1)) & 1;
-                Fixed::from_bits(bits.wrapping_shr(s).wrapping_add(round))
+                let up = bits.wrapping_shr(round) & 1;
+                Fixed::from_bits(bits.wrapping_shr(down).wrapping_add(up))
             }
             Kind::Integer => {
                 let wide = (x.to_bits() as i64) * (self.mantissa as i64);
@@ -457,10 +501,10 @@ impl FixedCoef {
             Kind::Fraction => {
                 // |x · mantissa / 2^s| < |x| ≤ 2³¹ and |mantissa / 2^s| ≤ 1 − 2⁻³¹: the
                 // rounded quotient is an i32, its low word.
-                Fixed::from_bits(self.split_halves(x, s).0)
+                Fixed::from_bits(self.split_halves(x, round, down).0)
             }
             Kind::Split => {
-                let (lo, hi) = self.split_halves(x, s);
+                let (lo, hi) = self.split_halves(x, round, down);
                 Fixed::from_bits(fit_halves(lo, hi))
             }
         }
@@ -469,14 +513,16 @@ impl FixedCoef {
     /// `round(x · mantissa / 2^s)` for shifts 1..=31 as (low word, high word), on the two
     /// 32-bit halves of the product (no variable 64-bit shift): the rounding term 2^(s−1)
     /// enters the low word with its carry, then the halves shift right. |wide| ≤ 2⁶¹ keeps
-    /// the high word's increment from overflowing.
+    /// the high word's increment from overflowing. `round` is `s − 1` and `down` is `s`
+    /// (the coefficient's own fields); the high word moves up by `32 − s = 1 + (31 ^ s)`,
+    /// which keeps every amount in 0..=31.
     #[inline(always)]
-    fn split_halves(self, x: Fixed, s: u32) -> (i32, i32) {
+    fn split_halves(self, x: Fixed, round: u32, down: u32) -> (i32, i32) {
         let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-        let (lo, carry) = (wide as u32).overflowing_add(1u32.wrapping_shl(s.wrapping_sub(1)));
+        let (lo, carry) = (wide as u32).overflowing_add(1u32.wrapping_shl(round));
         let hi = ((wide >> 32) as i32).wrapping_add(i32::from(carry));
-        let q_lo = lo.wrapping_shr(s) | (hi as u32).wrapping_shl(32u32.wrapping_sub(s));
-        (q_lo as i32, hi.wrapping_shr(s))
+        let q_lo = lo.wrapping_shr(down) | ((hi as u32) << 1).wrapping_shl(down ^ 31);
+        (q_lo as i32, hi.wrapping_shr(down))
     }
 }
 
