@@ -102,11 +102,73 @@ pub struct NeuronParams<S: Scalar> {
     dt: Coef<S>,
     substeps: u16,
     /// Whether `k2`, `k1`, `a`, `b` and `dt` take the ways of the class-I neuron at `h = 0.5`
-    /// in fixed point ([`CLASS_ONE_WAYS`]), for which [`Izhikevich::step`] has an Euler step
-    /// of its own (docs/decisions/0010). Set from the parameters themselves, which cannot
-    /// change afterwards (the fields are private).
+    /// in fixed point ([`CLASS_ONE_WAYS`]) and `k1`, `k0` are inside [`WINDOW`]'s bounds,
+    /// for which [`Izhikevich::step`] has an Euler step of its own (docs/decisions/0010).
+    /// Set from the parameters themselves, which cannot change afterwards (the fields are
+    /// private).
     class_one_ways: bool,
 }
+
+/// Where the class-I Euler step needs no saturation: `−V ≤ v < V`, `−U ≤ u < U` and
+/// `−I ≤ i < I` (the state and the input), for parameters with `−K1 ≤ k1 < K1` and
+/// `−K0 ≤ k0 < K0` besides the class-I ways (`|k2|`, `|a|`, `|b|` below 1/4, `dt` a power of
+/// two from 1/2 down). There no operation of the step can leave the 16.16 range (±32768):
+/// - `v² < V² = 16384`, `|k2 · v²| ≤ V²/4 = 4096` (rounded: a unit of the last place more
+///   at most, here and below), `|k1 · v| ≤ K1 · V = 2176`;
+/// - so every partial sum of `k2 v² + k1 v + k0 − u + i` is below
+///   `4096 + 2176 + 2048 + 8192 + 8192 = 24704` in magnitude;
+/// - `|b v| ≤ 32`, `|b v − u| ≤ 8224`, `|a (b v − u)| ≤ 2056`;
+/// - `|v + dt · dv| ≤ 128 + 12352`, `|u + dt · du| ≤ 8192 + 1028`.
+///
+/// Inside the window the step's sums and the two products that could saturate (`v · v`,
+/// `k1 · v`) are computed without saturation ([`Scalar::add_in_range`]), the same bits as
+/// with it; a step starting outside it is the saturating one. The reset's `u + d` keeps
+/// its saturation. Measured (`host-sim batch`, seeds 1–20 of each of the seven scenarios,
+/// 21 million Euler steps): none started outside.
+pub const WINDOW: Window = Window {
+    v: 128,
+    u: 8192,
+    i: 8192,
+    k1: 17,
+    k0: 2048,
+};
+
+/// The bounds of [`WINDOW`], whole numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    /// Bound of `|v|`.
+    pub v: i32,
+    /// Bound of `|u|`.
+    pub u: i32,
+    /// Bound of the input current's magnitude.
+    pub i: i32,
+    /// Bound of `|k1|`.
+    pub k1: i32,
+    /// Bound of `|k0|`.
+    pub k0: i32,
+}
+
+impl Window {
+    /// The largest magnitude a partial sum of `dv` can take inside the window, as the proof
+    /// of [`WINDOW`] adds it up (a quarter of `v²` for `k2 v²`).
+    pub const fn dv_bound(&self) -> i32 {
+        self.v * self.v / 4 + self.k1 * self.v + self.k0 + self.u + self.i
+    }
+
+    /// `b` as a number of the arithmetic.
+    #[inline(always)]
+    fn bound<S: Scalar>(b: i32) -> S {
+        S::from_q16(b << 16)
+    }
+}
+
+// The proof of `WINDOW`, checked when the crate is compiled: `v²` below the range, `dv` with
+// room for its rounding, and `v + dt · dv` (dt at most 1/2) inside the range.
+const _: () = {
+    let w = WINDOW;
+    assert!(w.v * w.v < 32768 && w.dv_bound() < 32000 && w.v + w.dv_bound() / 2 + 1 < 32768);
+    assert!(w.u + (w.v / 4 + w.u) / 4 + 1 < 32768);
+};
 
 /// The ways to multiply ([`Coef::way`]) of `k2`, `k1`, `a`, `b` and `dt` for which the Euler
 /// step is compiled with them: `k2`, `a`, `b` below 0.25 in magnitude, `k1` an integer, `dt`
@@ -158,6 +220,7 @@ impl<S: Scalar> NeuronParams<S> {
             Coef::new(cfg.b),
             Coef::new(derived.dt),
         );
+        let k0 = S::from_f64(cfg.k0);
         NeuronParams {
             a,
             b,
@@ -165,13 +228,16 @@ impl<S: Scalar> NeuronParams<S> {
             d: S::from_f64(cfg.d),
             k2,
             k1,
-            k0: S::from_f64(cfg.k0),
+            k0,
             v_peak: S::from_f64(cfg.v_peak),
             v_min: S::from_f64(cfg.v_min),
             v0: S::from_f64(cfg.v0),
             dt,
             substeps,
-            class_one_ways: [k2.way(), k1.way(), a.way(), b.way(), dt.way()] == CLASS_ONE_WAYS,
+            class_one_ways: [k2.way(), k1.way(), a.way(), b.way(), dt.way()] == CLASS_ONE_WAYS
+                // k1 by the integer way, which the ways just compared make its own.
+                && k1.times_by_way::<{ way::INTEGER }>(S::ONE).within(Window::bound(WINDOW.k1))
+                && k0.within(Window::bound(WINDOW.k0)),
         }
     }
 }
@@ -244,7 +310,7 @@ impl<S: Scalar> Izhikevich<S> {
         use way::ANY;
         if S::HAS_WAYS && p.class_one_ways {
             use way::{HIGH, INTEGER, POWER_OF_TWO};
-            return self.euler_step_by::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(p, i);
+            return self.class_one_step::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(p, i);
         }
         self.euler_step_by::<ANY, ANY, ANY, ANY, ANY>(p, i)
     }
@@ -273,6 +339,46 @@ impl<S: Scalar> Izhikevich<S> {
         let du = p.a.times_by_way::<A>(p.b.times_by_way::<B>(v) - u);
         self.v = (v + p.dt.times_by_way::<DT>(dv)).max_of(p.v_min);
         self.u = u + p.dt.times_by_way::<DT>(du);
+        self.reset_at_peak(p)
+    }
+
+    /// [`euler_step_by`](Self::euler_step_by) with the class-I ways, computed without
+    /// saturation where the step starts inside [`WINDOW`] (the same bits: nothing there can
+    /// leave the range), and by `euler_step_by` itself elsewhere. On a Cortex-M3, which has
+    /// no saturating addition, a saturated sum is three instructions and a plain one one:
+    /// the step takes some 75 instructions instead of 105 (docs/decisions/0010). Out of line
+    /// on 32-bit targets as `euler_step_by` is, with the window's test inside, so that each
+    /// neuron's update calls one function.
+    #[cfg_attr(target_pointer_width = "32", inline(never))]
+    #[cfg_attr(not(target_pointer_width = "32"), inline(always))]
+    fn class_one_step<const K2: u8, const K1: u8, const A: u8, const B: u8, const DT: u8>(
+        &mut self,
+        p: &NeuronParams<S>,
+        i: S,
+    ) -> bool {
+        let (v, u) = (self.v, self.u);
+        let inside = v.within(Window::bound(WINDOW.v))
+            && u.within(Window::bound(WINDOW.u))
+            && i.within(Window::bound(WINDOW.i));
+        if !inside {
+            return self.euler_step_by::<K2, K1, A, B, DT>(p, i);
+        }
+        let v2 = v.mul_in_range(v);
+        let dv = (p.k2.times_by_way::<K2>(v2))
+            .add_in_range(p.k1.times_in_range_by_way::<K1>(v))
+            .add_in_range(p.k0)
+            .sub_in_range(u)
+            .add_in_range(i);
+        let du =
+            p.a.times_by_way::<A>(p.b.times_by_way::<B>(v).sub_in_range(u));
+        self.v = v.add_in_range(p.dt.times_by_way::<DT>(dv)).max_of(p.v_min);
+        self.u = u.add_in_range(p.dt.times_by_way::<DT>(du));
+        self.reset_at_peak(p)
+    }
+
+    /// The end of an Euler step: at `v ≥ v_peak` a spike, `v ← c` and `u ← u + d`.
+    #[inline(always)]
+    fn reset_at_peak(&mut self, p: &NeuronParams<S>) -> bool {
         if self.v >= p.v_peak {
             self.v = p.c;
             self.u += p.d;
@@ -305,6 +411,105 @@ mod tests {
         assert!(!own(&odd_step));
         // One way to multiply in f64: the general step.
         assert!(!NeuronParams::<f64>::new(&NeuronConfig::CLASS_1).class_one_ways);
+        // The window's bounds on k1 and k0: −17 ≤ k1 < 17, −2048 ≤ k0 < 2048.
+        let with = |k1: f64, k0: f64| NeuronConfig {
+            k1,
+            k0,
+            ..NeuronConfig::CLASS_1
+        };
+        for (k1, k0, inside) in [
+            (16.0, 140.0, true),
+            (-17.0, 140.0, true),
+            (17.0, 140.0, false),
+            (-18.0, 140.0, false),
+            (5.0, 2047.99, true),
+            (5.0, -2048.0, true),
+            (5.0, 2048.0, false),
+            (5.0, -2048.01, false),
+        ] {
+            assert_eq!(own(&with(k1, k0)), inside, "k1 {k1}, k0 {k0}");
+        }
+    }
+
+    /// Parameters with the class-I ways at the ends of the window's bounds (`k2`, `a`, `b`
+    /// just below 1/4 in magnitude, `k1` and `k0` at their bounds, `dt = 1/2`), and the
+    /// class-I neuron's own.
+    fn class_one_extremes() -> [NeuronParams<Fixed>; 5] {
+        let base = NeuronConfig::CLASS_1;
+        // The largest magnitude a parameter of the high-word way has: (2³⁰ − 1) / 2³².
+        let q = (((1u64 << 30) - 1) as f64) / (1u64 << 32) as f64;
+        let cfg = |k2: f64, k1: f64, k0: f64, a: f64, b: f64| NeuronConfig {
+            k2,
+            k1,
+            k0,
+            a,
+            b,
+            ..base
+        };
+        [
+            base,
+            cfg(q, 16.0, 2047.99, q, q),
+            cfg(-q, -17.0, -2048.0, q, -q),
+            cfg(q, -17.0, 2047.99, -q, q),
+            cfg(-q, 16.0, -2048.0, -q, -q),
+        ]
+        .map(|c| {
+            let p = NeuronParams::<Fixed>::new(&c);
+            assert!(p.class_one_ways, "{c:?}");
+            p
+        })
+    }
+
+    #[test]
+    fn the_class_one_step_without_saturation_is_the_saturating_step_bit_for_bit() {
+        use crate::noise::NoiseSource;
+        use crate::scalar::way::{HIGH, INTEGER, POWER_OF_TWO};
+        let edges = |w: i32| [-w << 16, -(w << 16) + 1, -1, 0, 1, (w << 16) - 1, w << 16];
+        let mut rng = NoiseSource::new(11);
+        let (mut inside, mut outside) = (0, 0);
+        for p in class_one_extremes() {
+            let mut check = |v: i32, u: i32, i: i32| {
+                let start = Izhikevich {
+                    v: Fixed::from_bits(v),
+                    u: Fixed::from_bits(u),
+                };
+                let i = Fixed::from_bits(i);
+                let (mut plain, mut windowed) = (start, start);
+                let a = plain.euler_step_by::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(&p, i);
+                let b = windowed.class_one_step::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(&p, i);
+                assert_eq!((a, plain), (b, windowed), "from {start:?} under {i:?}");
+                let w = |b: i32| Fixed::from_bits(b << 16);
+                let within = start.v.within(w(WINDOW.v))
+                    && start.u.within(w(WINDOW.u))
+                    && i.within(w(WINDOW.i));
+                if within { inside += 1 } else { outside += 1 }
+            };
+            // The window's corners and edges, and just outside them.
+            for v in edges(WINDOW.v) {
+                for u in edges(WINDOW.u) {
+                    for i in edges(WINDOW.i) {
+                        check(v, u, i);
+                    }
+                }
+            }
+            // Random states inside the window and around it, and anywhere at all.
+            for _ in 0..20_000 {
+                let r = |rng: &mut NoiseSource, w: i32| {
+                    (rng.next_u32() % (w as u32 * 2 * 65536 + 512)) as i32 - (w << 16) - 256
+                };
+                check(
+                    r(&mut rng, WINDOW.v),
+                    r(&mut rng, WINDOW.u),
+                    r(&mut rng, WINDOW.i),
+                );
+                let any = |rng: &mut NoiseSource| rng.next_u32() as i32;
+                check(any(&mut rng), any(&mut rng), any(&mut rng));
+            }
+        }
+        assert!(
+            inside > 100_000 && outside > 100_000,
+            "{inside} inside, {outside} outside"
+        );
     }
 
     /// `step_unless_at_rest` against `step`, bit for bit, over held inputs (rest, a spiking

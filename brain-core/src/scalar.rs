@@ -120,6 +120,36 @@ pub trait Scalar:
         self.mul_coef(c)
     }
 
+    /// `self + o` for operands whose sum the caller has shown to be inside the range: in
+    /// fixed point the addition then needs no saturation (out of the range it would wrap,
+    /// never panic); elsewhere it is `+`. The same bits as `+` wherever the sum is in range.
+    #[inline(always)]
+    fn add_in_range(self, o: Self) -> Self {
+        self + o
+    }
+    /// `self - o`, as [`add_in_range`](Self::add_in_range).
+    #[inline(always)]
+    fn sub_in_range(self, o: Self) -> Self {
+        self - o
+    }
+    /// `self * o`, as [`add_in_range`](Self::add_in_range): rounded, not saturated.
+    #[inline(always)]
+    fn mul_in_range(self, o: Self) -> Self {
+        self * o
+    }
+    /// [`mul_coef_by_way`](Self::mul_coef_by_way) for a product the caller has shown to be
+    /// inside the range: in fixed point the integer way then needs no saturation.
+    #[inline(always)]
+    fn mul_coef_in_range_by_way<const WAY: u8>(self, c: Self::CoefRepr) -> Self {
+        self.mul_coef_by_way::<WAY>(c)
+    }
+    /// Whether `−bound ≤ self < bound`, for a `bound` from 0 to 2¹⁴ (any other bound gives
+    /// an answer of no meaning, and no panic).
+    #[inline(always)]
+    fn within(self, bound: Self) -> bool {
+        -bound <= self && self < bound
+    }
+
     /// The value as `q · 2⁻¹⁶`, rounded to nearest and saturated (for telemetry).
     fn to_q16(self) -> i32;
     /// The cartesian form `(len cos a, len sin a)` of a polar vector, each product rounded
@@ -175,6 +205,13 @@ impl<S: Scalar> Coef<S> {
     #[inline(always)]
     pub fn times_by_way<const WAY: u8>(self, x: S) -> S {
         x.mul_coef_by_way::<WAY>(self.0)
+    }
+
+    /// [`times_by_way`](Self::times_by_way) for a product the caller has shown to be inside
+    /// the range ([`Scalar::mul_coef_in_range_by_way`]).
+    #[inline(always)]
+    pub fn times_in_range_by_way<const WAY: u8>(self, x: S) -> S {
+        x.mul_coef_in_range_by_way::<WAY>(self.0)
     }
 
     /// The way the arithmetic multiplies by this parameter (a [`way`] number).
@@ -786,6 +823,41 @@ impl Scalar for Fixed {
         c.scale_by_way::<WAY>(self)
     }
 
+    #[inline(always)]
+    fn add_in_range(self, o: Self) -> Self {
+        Fixed::from_bits(self.to_bits().wrapping_add(o.to_bits()))
+    }
+
+    #[inline(always)]
+    fn sub_in_range(self, o: Self) -> Self {
+        Fixed::from_bits(self.to_bits().wrapping_sub(o.to_bits()))
+    }
+
+    #[inline(always)]
+    fn mul_in_range(self, o: Self) -> Self {
+        // `*` without its saturation: the rounded quotient's low word.
+        let wide = (self.to_bits() as i64) * (o.to_bits() as i64);
+        Fixed::from_bits((wide.wrapping_add(1 << (FRAC_BITS - 1)) >> FRAC_BITS) as i32)
+    }
+
+    #[inline(always)]
+    fn mul_coef_in_range_by_way<const WAY: u8>(self, c: FixedCoef) -> Fixed {
+        if WAY == way::INTEGER {
+            // The integer way without its saturation: the product's low word.
+            Fixed::from_bits(self.to_bits().wrapping_mul(c.mantissa))
+        } else {
+            c.scale_by_way::<WAY>(self)
+        }
+    }
+
+    #[inline(always)]
+    fn within(self, bound: Self) -> bool {
+        // −bound ≤ x < bound iff x + bound lies in 0..2·bound, as unsigned words (the
+        // bound's bits are at most 2³⁰, so 2·bound does not wrap).
+        let b = bound.to_bits() as u32;
+        (self.to_bits() as u32).wrapping_add(b) < b.wrapping_mul(2)
+    }
+
     #[inline]
     fn coef_value(c: FixedCoef) -> Fixed {
         c.scale(Fixed::ONE)
@@ -1131,6 +1203,42 @@ mod tests {
             check(f64::from_bits(state));
             check((state >> 11) as f64 / (1u64 << 53) as f64 * 2e5 - 1e5);
             check((state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0);
+        }
+    }
+
+    #[test]
+    fn within_and_the_sums_in_range_are_the_plain_ones_where_they_apply() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state as i32
+        };
+        for bound in [0, 1, 2, 128, 2048, 8192, 16384] {
+            let b = Fixed::from_bits(bound << 16);
+            let edges = [
+                i32::MIN,
+                -(bound << 16) - 1,
+                -(bound << 16),
+                0,
+                (bound << 16) - 1,
+            ];
+            let edges = edges.into_iter().chain([bound << 16, i32::MAX]);
+            for x in edges.chain((0..20_000).map(|_| next())) {
+                let x = Fixed::from_bits(x);
+                assert_eq!(x.within(b), -b <= x && x < b, "{x:?} within {b:?}");
+            }
+        }
+        for _ in 0..20_000 {
+            // Operands whose sum, difference and product stay in range.
+            let (x, y) = (Fixed::from_bits(next() >> 2), Fixed::from_bits(next() >> 2));
+            assert_eq!(x.add_in_range(y), x + y);
+            assert_eq!(x.sub_in_range(y), x - y);
+            let (x, y) = (Fixed::from_bits(next() >> 9), Fixed::from_bits(next() >> 9));
+            assert_eq!(x.mul_in_range(y), x * y);
+            let k = Coef::<Fixed>::new(f64::from(next() >> 26));
+            assert_eq!(k.times_in_range_by_way::<{ way::INTEGER }>(x), k * x);
         }
     }
 
