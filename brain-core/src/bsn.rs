@@ -14,7 +14,7 @@
 use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams};
 use crate::noise::NoiseSource;
 use crate::observer::Observer;
-use crate::scalar::{Coef, Scalar};
+use crate::scalar::{Coef, Scalar, way};
 use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseDerived, SynapseParams};
 
 /// Parameters of a BSN with `N` drives and `N` behaviors.
@@ -125,6 +125,45 @@ impl<const N: usize> Default for BsnConfig<N> {
     }
 }
 
+/// Where a WTA neuron's current needs no saturation: every synaptic activation `s` with
+/// `−S ≤ s < S`, every bias with `−B ≤ bias < B`, and every weight an integer parameter
+/// (the fixed-point way [`way::INTEGER`], an exact product) with `−W ≤ w < W`. Then
+/// `bias + Σ W_ij s_i + Σ Y_kj s_k` is at most `B + 2 N W S` in magnitude at every partial
+/// sum, inside the 16.16 range (±32768) for `N ≤ 5`, and is computed without saturation
+/// ([`Scalar::add_in_range`]): the same bits. The diagonal preset's weights (10, 3, −3, 0)
+/// are such integers, and activations stay below `e · τ_s ≈ 109`. Measured (`host-sim
+/// batch`, seeds 1–20): every network step of six scenarios is inside; none of `bsn`,
+/// whose paper weights include cross terms of 1.5.
+pub const CURRENT_WINDOW: CurrentWindow = CurrentWindow {
+    s: 128,
+    bias: 8192,
+    w: 17,
+};
+
+/// The bounds of [`CURRENT_WINDOW`], whole numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CurrentWindow {
+    /// Bound of a synaptic activation's magnitude.
+    pub s: i32,
+    /// Bound of a bias current's magnitude.
+    pub bias: i32,
+    /// Bound of a weight's magnitude.
+    pub w: i32,
+}
+
+impl CurrentWindow {
+    /// Whether a network of `n` drives keeps its currents inside the range in the window.
+    pub const fn fits(&self, n: usize) -> bool {
+        n <= 5 && self.bias + 2 * (n as i32) * self.w * self.s < 32768
+    }
+
+    /// `b` as a number of the arithmetic.
+    #[inline(always)]
+    fn bound<S: Scalar>(b: i32) -> S {
+        S::from_q16(b << 16)
+    }
+}
+
 /// Result of one robot step of the BSN.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BsnOutput<const N: usize> {
@@ -162,6 +201,11 @@ pub struct Bsn<S: Scalar, const N: usize> {
     window_step: u32,
     winner: Option<usize>,
     network_steps: u32,
+    /// Whether every weight is an integer inside [`CURRENT_WINDOW`] (and the network small
+    /// enough for it), in an arithmetic with ways: fixed point.
+    integer_weights: bool,
+    /// Whether every bias is inside [`CURRENT_WINDOW`] (set with the bias).
+    bias_in_window: bool,
 }
 
 impl<S: Scalar, const N: usize> Bsn<S, N> {
@@ -174,11 +218,24 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     pub(crate) fn with(cfg: &BsnConfig<N>, derived: &BsnDerived, seed: u64) -> Self {
         let neuron = NeuronParams::with(&cfg.neuron, &derived.neuron);
         let rest = Izhikevich::new(&neuron);
+        let (w, y) = (
+            cfg.w.map(|row| row.map(Coef::<S>::new)),
+            cfg.y.map(|row| row.map(Coef::<S>::new)),
+        );
+        let bound = CurrentWindow::bound::<S>(CURRENT_WINDOW.w);
+        let mut integer_weights = S::HAS_WAYS && CURRENT_WINDOW.fits(N);
+        for row in w.iter().chain(&y) {
+            for c in row {
+                // The weight by the integer way, which the first test makes its own.
+                integer_weights &= c.way() == way::INTEGER
+                    && c.times_by_way::<{ way::INTEGER }>(S::ONE).within(bound);
+            }
+        }
         Bsn {
             neuron,
             synapse: SynapseParams::with(&derived.synapse),
-            w: cfg.w.map(|row| row.map(Coef::new)),
-            y: cfg.y.map(|row| row.map(Coef::new)),
+            w,
+            y,
             g_drive: Coef::new(cfg.g_drive),
             noise_scale: Coef::new(derived.noise_scale),
             window: cfg.window.max(1),
@@ -196,12 +253,16 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             window_step: 0,
             winner: None,
             network_steps: 0,
+            integer_weights,
+            bias_in_window: true,
         }
     }
 
     /// Sets the bias current of every WTA neuron (the behavior evaluation's output).
     pub fn set_bias(&mut self, bias: [S; N]) {
         self.bias = bias;
+        let bound = CurrentWindow::bound(CURRENT_WINDOW.bias);
+        self.bias_in_window = bias.iter().all(|b| b.within(bound));
     }
 
     /// The bias currents of the WTA neurons.
@@ -245,14 +306,20 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             spikes.0[i] = spikes.0[i].saturating_add(u16::from(spiked));
         }
         let mut wta_spiked = [false; N];
+        // `S::HAS_WAYS` first: in f64 the window's code is not compiled at all.
+        let in_window = S::HAS_WAYS && self.integer_weights && self.bias_in_window && {
+            let bound = CurrentWindow::bound(CURRENT_WINDOW.s);
+            let mut synapses = self.input_syn.iter().chain(&self.wta_syn);
+            synapses.all(|syn| syn.s.within(bound))
+        };
+        // `j` indexes the weights' columns and four arrays of the network's own.
+        #[allow(clippy::needless_range_loop)]
         for j in 0..N {
-            let mut current = self.bias[j];
-            for (w_i, syn) in self.w.iter().zip(&self.input_syn) {
-                current += w_i[j] * syn.s;
-            }
-            for (y_k, syn) in self.y.iter().zip(&self.wta_syn) {
-                current += y_k[j] * syn.s;
-            }
+            let current = if in_window {
+                self.wta_current_in_window(j)
+            } else {
+                self.wta_current(j)
+            };
             let spiked = self.wta[j].step(p, current);
             wta_spiked[j] = spiked;
             self.window_counts[j] = self.window_counts[j].saturating_add(u16::from(spiked));
@@ -270,6 +337,38 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         }
         self.network_steps = self.network_steps.wrapping_add(1);
         observer.bsn_step(self);
+    }
+
+    /// WTA neuron `j`'s current, `bias_j + Σ_i W_ij s_i + Σ_k Y_kj s_k`, from the
+    /// activations the previous network step left. Out of line on 32-bit targets, where the
+    /// network inside [`CURRENT_WINDOW`] takes [`wta_current_in_window`](Self::wta_current_in_window)
+    /// instead: one copy of the loops fewer in flash.
+    #[cfg_attr(target_pointer_width = "32", inline(never))]
+    #[cfg_attr(not(target_pointer_width = "32"), inline(always))]
+    fn wta_current(&self, j: usize) -> S {
+        let mut current = self.bias[j];
+        for (w_i, syn) in self.w.iter().zip(&self.input_syn) {
+            current += w_i[j] * syn.s;
+        }
+        for (y_k, syn) in self.y.iter().zip(&self.wta_syn) {
+            current += y_k[j] * syn.s;
+        }
+        current
+    }
+
+    /// [`wta_current`](Self::wta_current) for a network inside [`CURRENT_WINDOW`]: the
+    /// same sum without saturation, its products by the integer way. The same bits.
+    #[inline(always)]
+    fn wta_current_in_window(&self, j: usize) -> S {
+        let term = |w: Coef<S>, s: S| w.times_in_range_by_way::<{ way::INTEGER }>(s);
+        let mut current = self.bias[j];
+        for (w_i, syn) in self.w.iter().zip(&self.input_syn) {
+            current = current.add_in_range(term(w_i[j], syn.s));
+        }
+        for (y_k, syn) in self.y.iter().zip(&self.wta_syn) {
+            current = current.add_in_range(term(y_k[j], syn.s));
+        }
+        current
     }
 
     /// Ends a read-out window: the most active WTA neuron wins; ties keep the previous choice,
@@ -349,5 +448,67 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         }
         self.bias.iter().for_each(|&b| f(b));
         self.noise.for_each_state(g);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scalar::Fixed;
+
+    /// The WTA currents in the window against the saturating sum, bit for bit, for the
+    /// window's edges and random activations and biases inside it.
+    fn currents_match<const N: usize>(cfg: &BsnConfig<N>) {
+        let mut bsn = Bsn::<Fixed, N>::new(cfg, 3);
+        assert!(bsn.integer_weights);
+        let mut rng = NoiseSource::new(5);
+        let mut pick = |w: i32| {
+            let edge = [-(w << 16), (w << 16) - 1, 0];
+            match rng.next_u32() % 4 {
+                k @ 0..=2 => edge[k as usize],
+                _ => (rng.next_u32() % ((2 * w as u32) << 16)) as i32 - (w << 16),
+            }
+        };
+        for _ in 0..20_000 {
+            let bias = core::array::from_fn(|_| Fixed::from_bits(pick(CURRENT_WINDOW.bias)));
+            bsn.set_bias(bias);
+            assert!(bsn.bias_in_window);
+            for syn in bsn.input_syn.iter_mut().chain(&mut bsn.wta_syn) {
+                syn.s = Fixed::from_bits(pick(CURRENT_WINDOW.s));
+            }
+            for j in 0..N {
+                assert_eq!(bsn.wta_current_in_window(j), bsn.wta_current(j));
+            }
+        }
+    }
+
+    #[test]
+    fn the_wta_currents_in_the_window_are_the_saturating_ones_bit_for_bit() {
+        currents_match(&BsnConfig::<2>::diagonal());
+        currents_match(&BsnConfig::<4>::diagonal());
+        // The weights at the window's bounds, in a network of five, the largest it allows.
+        let mut cfg = BsnConfig::<5>::diagonal();
+        for (k, row) in cfg.w.iter_mut().chain(&mut cfg.y).enumerate() {
+            row.fill(if k % 2 == 0 { 16.0 } else { -17.0 });
+        }
+        currents_match(&cfg);
+    }
+
+    #[test]
+    fn only_integer_weights_inside_the_window_and_small_networks_take_it() {
+        let takes = |cfg: &BsnConfig<4>| Bsn::<Fixed, 4>::new(cfg, 1).integer_weights;
+        assert!(takes(&BsnConfig::diagonal()));
+        // The paper's cross terms of 1.5 are not integers.
+        assert!(!takes(&BsnConfig::paper()));
+        assert!(!takes(&BsnConfig::diagonal().with_self_excitation(17.0)));
+        assert!(takes(&BsnConfig::diagonal().with_self_excitation(-17.0)));
+        assert!(!Bsn::<Fixed, 6>::new(&BsnConfig::diagonal(), 1).integer_weights);
+        assert!(!Bsn::<f64, 4>::new(&BsnConfig::diagonal(), 1).integer_weights);
+        // A bias outside the window leaves it.
+        let mut bsn = Bsn::<Fixed, 2>::new(&BsnConfig::diagonal(), 1);
+        bsn.set_bias([Fixed::from_f64(8191.9), Fixed::from_f64(-8192.0)]);
+        assert!(bsn.bias_in_window);
+        bsn.set_bias([Fixed::from_f64(0.0), Fixed::from_f64(8192.0)]);
+        assert!(!bsn.bias_in_window);
     }
 }
