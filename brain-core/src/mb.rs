@@ -21,12 +21,54 @@
 
 use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams};
 use crate::observer::Observer;
-use crate::scalar::{Coef, Scalar};
+use crate::scalar::{Coef, Scalar, way};
 use crate::stdp::{PlasticSynapses, StdpConfig, StdpDerived, StdpParams, TracesAtRest};
 use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseDerived, SynapseParams};
 
 /// Number of odor channels of the paper's network (Odor1, Odor2).
 pub const PAPER_ODORS: usize = 2;
+
+/// Where the pre-motor currents need no saturation: every synaptic activation `s` with
+/// `−S ≤ s < S`, the fixed weights integer parameters (the fixed-point way
+/// [`way::INTEGER`], an exact product) with `−W ≤ w < W`, and `w_max < P`, which bounds
+/// every plastic weight (they stay inside `[0, w_max]`). Then each partial sum of an
+/// Escape or Approach current is at most `3 W S + O P S` (and `O` units of the last place
+/// of rounding) in magnitude, inside the 16.16 range (±32768) for `O ≤ 5` odors, and is
+/// computed without saturation ([`Scalar::add_in_range`]): the same bits. The presets'
+/// fixed weights are 10 and −3, `w_max` 20, and activations stay below `e · τ_s ≈ 109`.
+/// Measured (`host-sim batch`, seeds 1–20 of each of the seven scenarios, 1.6 million
+/// network steps computed): every one inside.
+pub const PREMOTOR_WINDOW: PremotorWindow = PremotorWindow {
+    s: 128,
+    w: 17,
+    w_max: 32,
+};
+
+/// The bounds of [`PREMOTOR_WINDOW`], whole numbers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PremotorWindow {
+    /// Bound of a synaptic activation's magnitude.
+    pub s: i32,
+    /// Bound of a fixed weight's magnitude.
+    pub w: i32,
+    /// Bound of `w_max`.
+    pub w_max: i32,
+}
+
+impl PremotorWindow {
+    /// Whether a network of `odors` odor channels keeps its currents inside the range in
+    /// the window.
+    pub const fn fits(&self, odors: usize) -> bool {
+        let n = odors as i32;
+        odors <= 5 && (3 * self.w + n * self.w_max) * self.s + n < 32768
+    }
+
+    /// `b` as a number of the arithmetic.
+    #[inline(always)]
+    fn bound<S: Scalar>(b: i32) -> S {
+        S::from_q16(b << 16)
+    }
+}
 
 /// Index of the Escape neuron among the pre-motor neurons (columns of the plastic weights).
 pub const ESCAPE: usize = 0;
@@ -332,6 +374,24 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         }
     }
 
+    /// Whether the fixed weights and `w_max` are inside [`PREMOTOR_WINDOW`] for a network of
+    /// `O` odors, in an arithmetic with ways (fixed point). Asked once per robot step, not
+    /// kept in a field: a field of it made the firmware's deepest stack frame, where the
+    /// brain is built, 512 bytes deeper.
+    #[inline]
+    fn weights_in_premotor_window(&self) -> bool {
+        let bound = PremotorWindow::bound::<S>(PREMOTOR_WINDOW.w);
+        // Each weight by the integer way, which the test before makes its own.
+        let integer = |c: Coef<S>| {
+            c.way() == way::INTEGER && c.times_by_way::<{ way::INTEGER }>(S::ONE).within(bound)
+        };
+        S::HAS_WAYS
+            && PREMOTOR_WINDOW.fits(O)
+            && integer(self.w_excitatory)
+            && integer(self.w_inhibitory)
+            && self.stdp.w_max() < PremotorWindow::bound(PREMOTOR_WINDOW.w_max)
+    }
+
     /// Runs one robot step: `steps_per_robot_step` network steps with `input` held, then the
     /// read-out. `observer` sees the network after every network step.
     pub fn robot_step(
@@ -358,6 +418,7 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         let mut out = MbOutput::<O>::default();
         let mut rest = AtRest::<O>::default();
         let mut skipped = 0;
+        let weights_in_window = self.weights_in_premotor_window();
         for _ in 0..self.steps_per_robot_step {
             if SKIP_QUIET && rest.quiet && !self.plastic.decay_due(&self.stdp) {
                 // The step would leave every state variable as it is (no spike, nothing
@@ -371,6 +432,7 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
                     &odor_current,
                     punishment_current,
                     reward_current,
+                    weights_in_window,
                     &mut rest,
                     &mut out,
                 );
@@ -392,27 +454,36 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
     }
 
     /// One network step with the given external currents of the sensory neurons (`rest`:
-    /// what is known to be at rest); adds its spikes to `out`'s counts.
+    /// what is known to be at rest; `weights_in_window`: what
+    /// [`weights_in_premotor_window`](Self::weights_in_premotor_window) says); adds its spikes
+    /// to `out`'s counts.
     fn network_step(
         &mut self,
         odor_current: &[S; O],
         punishment_current: S,
         reward_current: S,
+        weights_in_window: bool,
         rest: &mut AtRest<O>,
         out: &mut MbOutput<O>,
     ) {
         // Synaptic currents from the activations left by the previous step (§3).
         let s_odor: [S; O] = core::array::from_fn(|k| self.odor_syn[k].s);
-        let (s_pun, s_rew) = (self.punishment_syn.s, self.reward_syn.s);
-        let (s_esc, s_app) = (self.escape_syn.s, self.approach_syn.s);
-        let i_escape = self.w_excitatory * s_pun
-            + self.w_inhibitory * s_rew
-            + self.w_inhibitory * s_app
-            + self.plastic.input(ESCAPE, &s_odor);
-        let i_approach = self.w_excitatory * s_rew
-            + self.w_inhibitory * s_pun
-            + self.w_inhibitory * s_esc
-            + self.plastic.input(APPROACH, &s_odor);
+        let s = [
+            self.punishment_syn.s,
+            self.reward_syn.s,
+            self.escape_syn.s,
+            self.approach_syn.s,
+        ];
+        // `S::HAS_WAYS` first: in f64 the window's code is not compiled at all.
+        let in_window = S::HAS_WAYS && weights_in_window && {
+            let bound = PremotorWindow::bound(PREMOTOR_WINDOW.s);
+            s_odor.iter().chain(&s).all(|s| s.within(bound))
+        };
+        let [i_escape, i_approach] = if in_window {
+            self.premotor_currents_in_window(&s_odor, s)
+        } else {
+            self.premotor_currents(&s_odor, s)
+        };
 
         let (p, sp) = (&self.neuron, &self.synapse);
         // Each odor neuron's synapse steps right after it: the currents of this network step
@@ -460,6 +531,50 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
             && rest.odor.iter().chain(&rest.others).all(Option::is_some)
             && rest.odor_syn.iter().chain(&rest.others_syn).all(|&r| r);
         self.network_steps = self.network_steps.wrapping_add(1);
+    }
+
+    /// The Escape and Approach neurons' currents (§3) from the activations `s_odor` and `[s_pun,
+    /// s_rew, s_esc, s_app]`: each neuron's fixed excitation and inhibitions, then its plastic
+    /// input.
+    #[inline(always)]
+    fn premotor_currents(&self, s_odor: &[S; O], [s_pun, s_rew, s_esc, s_app]: [S; 4]) -> [S; 2] {
+        let (excite, inhibit) = (self.w_excitatory, self.w_inhibitory);
+        [
+            excite * s_pun + inhibit * s_rew + inhibit * s_app + self.plastic.input(ESCAPE, s_odor),
+            excite * s_rew
+                + inhibit * s_pun
+                + inhibit * s_esc
+                + self.plastic.input(APPROACH, s_odor),
+        ]
+    }
+
+    /// [`premotor_currents`](Self::premotor_currents) inside [`PREMOTOR_WINDOW`]: the same
+    /// sums without saturation, the fixed weights' products by the integer way. The same
+    /// bits.
+    #[inline(always)]
+    fn premotor_currents_in_window(
+        &self,
+        s_odor: &[S; O],
+        [s_pun, s_rew, s_esc, s_app]: [S; 4],
+    ) -> [S; 2] {
+        let times = |w: Coef<S>, s: S| w.times_in_range_by_way::<{ way::INTEGER }>(s);
+        let (excite, inhibit) = (self.w_excitatory, self.w_inhibitory);
+        let sum =
+            |a: S, b: S, c: S, plastic: S| a.add_in_range(b).add_in_range(c).add_in_range(plastic);
+        [
+            sum(
+                times(excite, s_pun),
+                times(inhibit, s_rew),
+                times(inhibit, s_app),
+                self.plastic.input_in_range(ESCAPE, s_odor),
+            ),
+            sum(
+                times(excite, s_rew),
+                times(inhibit, s_pun),
+                times(inhibit, s_esc),
+                self.plastic.input_in_range(APPROACH, s_odor),
+            ),
+        ]
     }
 
     fn neuron_ref(&self, n: MbNeuron) -> Option<&Izhikevich<S>> {
@@ -537,7 +652,86 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::noise::NoiseSource;
     use crate::scalar::Fixed;
+
+    /// The pre-motor currents in the window against the saturating sums, bit for bit, at the
+    /// window's edges and on random activations and plastic weights inside it.
+    fn premotor_currents_match<const O: usize>(cfg: &MbConfig) {
+        let mut mb = MushroomBody::<Fixed, O>::new(cfg);
+        assert!(mb.weights_in_premotor_window());
+        let w_max = mb.stdp.w_max();
+        let mut rng = NoiseSource::new(9);
+        let mut pick = |w: i32| {
+            let edge = [-(w << 16), (w << 16) - 1, 0];
+            match rng.next_u32() % 4 {
+                k @ 0..=2 => edge[k as usize],
+                _ => (rng.next_u32() % ((2 * w as u32) << 16)) as i32 - (w << 16),
+            }
+        };
+        for _ in 0..20_000 {
+            let s_odor: [Fixed; O] =
+                core::array::from_fn(|_| Fixed::from_bits(pick(PREMOTOR_WINDOW.s)));
+            let s = core::array::from_fn(|_| Fixed::from_bits(pick(PREMOTOR_WINDOW.s)));
+            for odor in 0..O {
+                for premotor in [ESCAPE, APPROACH] {
+                    // Anywhere in [0, w_max], its ends included (the setter clips).
+                    let w = Fixed::from_bits(pick(PREMOTOR_WINDOW.w_max).abs());
+                    mb.set_weight(odor, premotor, w.min_of(w_max));
+                }
+            }
+            assert_eq!(
+                mb.premotor_currents_in_window(&s_odor, s),
+                mb.premotor_currents(&s_odor, s)
+            );
+        }
+    }
+
+    #[test]
+    fn the_premotor_currents_in_the_window_are_the_saturating_ones_bit_for_bit() {
+        premotor_currents_match::<2>(&MbConfig::default());
+        // The weights at the window's bounds, in a network of five odors, the most it allows.
+        let cfg = MbConfig {
+            w_excitatory: 16.0,
+            w_inhibitory: -17.0,
+            stdp: StdpConfig {
+                w_max: 31.999,
+                ..StdpConfig::DEFAULT
+            },
+            ..MbConfig::default()
+        };
+        premotor_currents_match::<5>(&cfg);
+    }
+
+    #[test]
+    fn only_integer_fixed_weights_and_a_small_w_max_take_the_premotor_window() {
+        let takes =
+            |cfg: &MbConfig| MushroomBody::<Fixed, 2>::new(cfg).weights_in_premotor_window();
+        assert!(takes(&MbConfig::default()));
+        for cfg in [
+            MbConfig {
+                w_excitatory: 10.5,
+                ..MbConfig::default()
+            },
+            MbConfig {
+                w_inhibitory: 17.0,
+                ..MbConfig::default()
+            },
+            MbConfig {
+                stdp: StdpConfig {
+                    w_max: 32.0,
+                    ..StdpConfig::DEFAULT
+                },
+                ..MbConfig::default()
+            },
+        ] {
+            assert!(!takes(&cfg), "{cfg:?}");
+        }
+        let six = MushroomBody::<Fixed, 6>::new(&MbConfig::default());
+        assert!(!six.weights_in_premotor_window());
+        let float = MushroomBody::<f64, 2>::new(&MbConfig::default());
+        assert!(!float.weights_in_premotor_window());
+    }
 
     /// The state of `mb`, bit for bit (its 32 state variables, then the network steps).
     fn bits<S: Scalar>(mb: &MushroomBody<S>) -> [u64; 33] {

@@ -119,6 +119,12 @@ impl<S: Scalar> StdpParams<S> {
         Self::with(cfg, &cfg.derive())
     }
 
+    /// The largest weight, which bounds every weight of a [`PlasticSynapses`] (each is set,
+    /// initialised, learned and decayed with the clip to `[0, w_max]`).
+    pub fn w_max(&self) -> S {
+        self.w_max
+    }
+
     /// [`new`](Self::new) with `derived = cfg.derive()` computed beforehand.
     pub(crate) fn with(cfg: &StdpConfig, derived: &StdpDerived) -> Self {
         StdpParams {
@@ -240,6 +246,18 @@ impl<S: Scalar, const PRE: usize, const POST: usize> PlasticSynapses<S, PRE, POS
         let mut sum = S::ZERO;
         for (row, &si) in self.w.iter().zip(s) {
             sum += row[post] * si;
+        }
+        sum
+    }
+
+    /// [`input`](Self::input) where the caller has shown that no product and no partial sum
+    /// can leave the range (every weight is inside `[0, w_max]`): without saturation
+    /// ([`Scalar::add_in_range`]), the same bits.
+    #[inline(always)]
+    pub fn input_in_range(&self, post: usize, s: &[S; PRE]) -> S {
+        let mut sum = S::ZERO;
+        for (row, &si) in self.w.iter().zip(s) {
+            sum = sum.add_in_range(row[post].mul_in_range(si));
         }
         sum
     }
