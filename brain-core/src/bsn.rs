@@ -308,9 +308,11 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         let mut wta_spiked = [false; N];
         // `S::HAS_WAYS` first: in f64 the window's code is not compiled at all.
         let in_window = S::HAS_WAYS && self.integer_weights && self.bias_in_window && {
-            let bound = CurrentWindow::bound(CURRENT_WINDOW.s);
-            let mut synapses = self.input_syn.iter().chain(&self.wta_syn);
-            synapses.all(|syn| syn.s.within(bound))
+            let synapses = self.input_syn.iter().chain(&self.wta_syn);
+            S::all_within(
+                synapses.map(|syn| &syn.s),
+                CurrentWindow::bound(CURRENT_WINDOW.s),
+            )
         };
         // `j` indexes the weights' columns and four arrays of the network's own.
         #[allow(clippy::needless_range_loop)]

@@ -476,8 +476,10 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         ];
         // `S::HAS_WAYS` first: in f64 the window's code is not compiled at all.
         let in_window = S::HAS_WAYS && weights_in_window && {
-            let bound = PremotorWindow::bound(PREMOTOR_WINDOW.s);
-            s_odor.iter().chain(&s).all(|s| s.within(bound))
+            S::all_within(
+                s_odor.iter().chain(&s),
+                PremotorWindow::bound(PREMOTOR_WINDOW.s),
+            )
         };
         let [i_escape, i_approach] = if in_window {
             self.premotor_currents_in_window(&s_odor, s)

@@ -149,6 +149,11 @@ pub trait Scalar:
     fn within(self, bound: Self) -> bool {
         -bound <= self && self < bound
     }
+    /// Whether every value of `xs` is [`within`](Self::within) `bound`.
+    #[inline(always)]
+    fn all_within<'a>(xs: impl IntoIterator<Item = &'a Self>, bound: Self) -> bool {
+        xs.into_iter().all(|x| x.within(bound))
+    }
 
     /// The value as `q · 2⁻¹⁶`, rounded to nearest and saturated (for telemetry).
     fn to_q16(self) -> i32;
@@ -858,6 +863,23 @@ impl Scalar for Fixed {
         (self.to_bits() as u32).wrapping_add(b) < b.wrapping_mul(2)
     }
 
+    #[inline(always)]
+    fn all_within<'a>(xs: impl IntoIterator<Item = &'a Self>, bound: Self) -> bool {
+        let (b, width) = (
+            (bound.to_bits() as u32),
+            (bound.to_bits() as u32).wrapping_mul(2),
+        );
+        if !width.is_power_of_two() {
+            return xs.into_iter().all(|x| x.within(bound));
+        }
+        // Each x + bound below a power of two, 2 · bound, iff their bitwise OR is: one test
+        // for all of them, no branch per value.
+        let any = xs
+            .into_iter()
+            .fold(0, |any, x| any | (x.to_bits() as u32).wrapping_add(b));
+        any < width
+    }
+
     #[inline]
     fn coef_value(c: FixedCoef) -> Fixed {
         c.scale(Fixed::ONE)
@@ -1228,6 +1250,23 @@ mod tests {
             for x in edges.chain((0..20_000).map(|_| next())) {
                 let x = Fixed::from_bits(x);
                 assert_eq!(x.within(b), -b <= x && x < b, "{x:?} within {b:?}");
+            }
+        }
+        for bound in [1, 3, 128, 8192, 10_000] {
+            let b = Fixed::from_bits(bound << 16);
+            for _ in 0..20_000 {
+                // Three values, each inside the bound or just outside it, or anywhere.
+                let xs: [Fixed; 3] = core::array::from_fn(|_| {
+                    let r = next();
+                    Fixed::from_bits(match r & 3 {
+                        0 => r >> 2,
+                        1 => -(bound << 16) + (r >> 14 & 1) - 1,
+                        2 => (bound << 16) - (r >> 14 & 1),
+                        _ => (r >> 2) % (bound << 16),
+                    })
+                });
+                let each = xs.iter().all(|x| -b <= *x && *x < b);
+                assert_eq!(Fixed::all_within(&xs, b), each, "{xs:?} within {b:?}");
             }
         }
         for _ in 0..20_000 {
