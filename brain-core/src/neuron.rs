@@ -121,8 +121,9 @@ pub struct NeuronParams<S: Scalar> {
 /// - `|v + dt · dv| ≤ 128 + 12352`, `|u + dt · du| ≤ 8192 + 1028`.
 ///
 /// Inside the window the step's sums and the two products that could saturate (`v · v`,
-/// `k1 · v`) are computed without saturation ([`Scalar::add_in_range`]), the same bits as
-/// with it; a step starting outside it is the saturating one. The reset's `u + d` keeps
+/// `k1 · v`) are computed without saturation ([`Scalar::add_in_range`]), and the products
+/// by `dt` by a rounding shift that is exact only away from the range's end: the same bits
+/// as the saturating step; a step starting outside the window is the saturating one. The reset's `u + d` keeps
 /// its saturation. Measured (`host-sim batch`, seeds 1–20 of each of the seven scenarios,
 /// 21 million Euler steps): none started outside.
 pub const WINDOW: Window = Window {
@@ -371,8 +372,10 @@ impl<S: Scalar> Izhikevich<S> {
             .add_in_range(i);
         let du =
             p.a.times_by_way::<A>(p.b.times_by_way::<B>(v).sub_in_range(u));
-        self.v = v.add_in_range(p.dt.times_by_way::<DT>(dv)).max_of(p.v_min);
-        self.u = u.add_in_range(p.dt.times_by_way::<DT>(du));
+        self.v = v
+            .add_in_range(p.dt.times_in_range_by_way::<DT>(dv))
+            .max_of(p.v_min);
+        self.u = u.add_in_range(p.dt.times_in_range_by_way::<DT>(du));
         self.reset_at_peak(p)
     }
 

@@ -253,6 +253,9 @@ pub struct FixedCoef {
     /// The exponent of the rounding term the kind adds: `shift − 33` for `Kind::High`,
     /// `shift − 1` for the others that shift (0 for `Kind::Integer`, which does not round).
     round: Shift,
+    /// The rounding term itself, `2^round` (loaded with the mantissa, where computing it
+    /// would be two instructions in every product on a Cortex-M3).
+    half: u32,
     /// The shift that ends the kind's product: `shift − 32` for `Kind::High` (it shifts the
     /// high word), `shift` for the others.
     down: Shift,
@@ -424,6 +427,7 @@ impl FixedCoef {
             shift: shift as u8,
             kind,
             round: Shift::of(round),
+            half: 1 << (round % 32),
             down: Shift::of(down),
         }
     }
@@ -526,7 +530,7 @@ impl FixedCoef {
                 // >> (s − 32) (floor division composes). With s ≥ 33 the rounding term is a
                 // multiple of 2³², so it is added to the high word alone.
                 let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-                let hi = ((wide >> 32) as i32).wrapping_add(1i32.wrapping_shl(round));
+                let hi = ((wide >> 32) as i32).wrapping_add(self.half as i32);
                 Fixed::from_bits(hi.wrapping_shr(down))
             }
             Kind::PowerOfTwo => {
@@ -543,10 +547,10 @@ impl FixedCoef {
             Kind::Fraction => {
                 // |x · mantissa / 2^s| < |x| ≤ 2³¹ and |mantissa / 2^s| ≤ 1 − 2⁻³¹: the
                 // rounded quotient is an i32, its low word.
-                Fixed::from_bits(self.split_halves(x, round, down).0)
+                Fixed::from_bits(self.split_halves(x, down).0)
             }
             Kind::Split => {
-                let (lo, hi) = self.split_halves(x, round, down);
+                let (lo, hi) = self.split_halves(x, down);
                 Fixed::from_bits(fit_halves(lo, hi))
             }
         }
@@ -555,13 +559,13 @@ impl FixedCoef {
     /// `round(x · mantissa / 2^s)` for shifts 1..=31 as (low word, high word), on the two
     /// 32-bit halves of the product (no variable 64-bit shift): the rounding term 2^(s−1)
     /// enters the low word with its carry, then the halves shift right. |wide| ≤ 2⁶¹ keeps
-    /// the high word's increment from overflowing. `round` is `s − 1` and `down` is `s`
-    /// (the coefficient's own fields); the high word moves up by `32 − s = 1 + (31 ^ s)`,
-    /// which keeps every amount in 0..=31.
+    /// the high word's increment from overflowing. `down` is `s` and the rounding term
+    /// `half` (the coefficient's own fields); the high word moves up by
+    /// `32 − s = 1 + (31 ^ s)`, which keeps every amount in 0..=31.
     #[inline(always)]
-    fn split_halves(self, x: Fixed, round: u32, down: u32) -> (i32, i32) {
+    fn split_halves(self, x: Fixed, down: u32) -> (i32, i32) {
         let wide = (x.to_bits() as i64) * (self.mantissa as i64);
-        let (lo, carry) = (wide as u32).overflowing_add(1u32.wrapping_shl(round));
+        let (lo, carry) = (wide as u32).overflowing_add(self.half);
         let hi = ((wide >> 32) as i32).wrapping_add(i32::from(carry));
         let q_lo = lo.wrapping_shr(down) | ((hi as u32) << 1).wrapping_shl(down ^ 31);
         (q_lo as i32, hi.wrapping_shr(down))
@@ -850,6 +854,13 @@ impl Scalar for Fixed {
         if WAY == way::INTEGER {
             // The integer way without its saturation: the product's low word.
             Fixed::from_bits(self.to_bits().wrapping_mul(c.mantissa))
+        } else if WAY == way::POWER_OF_TWO {
+            // floor((x + 2^(s−1)) / 2^s) = (floor(x / 2^(s−1)) + 1) >> 1 (the remainder of
+            // the first division is below 2^(s−1), so it cannot carry into the second): one
+            // instruction fewer than `halves_by`'s, and the + 1 wraps only at x = i32::MAX
+            // with s = 1, a product out of any range a caller shows.
+            let y = self.to_bits().wrapping_shr(c.round.get());
+            Fixed::from_bits(y.wrapping_add(1) >> 1)
         } else {
             c.scale_by_way::<WAY>(self)
         }
@@ -1278,6 +1289,14 @@ mod tests {
             assert_eq!(x.mul_in_range(y), x * y);
             let k = Coef::<Fixed>::new(f64::from(next() >> 26));
             assert_eq!(k.times_in_range_by_way::<{ way::INTEGER }>(x), k * x);
+            // Every power of two the way takes, on any x but i32::MAX.
+            let p = Coef::<Fixed>::new(1.0 / f64::from(1u32 << (1 + (next() as u32 % 31))));
+            let x = Fixed::from_bits(next().min(i32::MAX - 1));
+            assert_eq!(
+                p.times_in_range_by_way::<{ way::POWER_OF_TWO }>(x),
+                p * x,
+                "{p:?}"
+            );
         }
     }
 
