@@ -206,6 +206,11 @@ pub struct Bsn<S: Scalar, const N: usize> {
     integer_weights: bool,
     /// Whether every bias is inside [`CURRENT_WINDOW`] (set with the bias).
     bias_in_window: bool,
+    /// Whether the input neurons' currents need no saturation: the noise's factor a split
+    /// parameter (the fixed-point way [`way::SPLIT`]) below 2¹² and `g_drive` below 2¹³ in
+    /// magnitude, so that `|g_drive · drive| < 2¹³`, the noise (`|q| < 2¹⁷` units of 2⁻¹⁶
+    /// times the factor) below 2¹³, and their sum inside the range. In fixed point only.
+    noise_in_window: bool,
 }
 
 impl<S: Scalar, const N: usize> Bsn<S, N> {
@@ -231,13 +236,21 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
                     && c.times_by_way::<{ way::INTEGER }>(S::ONE).within(bound);
             }
         }
+        let (g_drive, noise_scale) = (
+            Coef::<S>::new(cfg.g_drive),
+            Coef::<S>::new(derived.noise_scale),
+        );
+        let noise_in_window = S::HAS_WAYS
+            && noise_scale.way() == way::SPLIT
+            && (noise_scale * S::ONE).within(S::from_q16(1 << 28))
+            && (g_drive * S::ONE).within(S::from_q16(1 << 29));
         Bsn {
             neuron,
             synapse: SynapseParams::with(&derived.synapse),
             w,
             y,
-            g_drive: Coef::new(cfg.g_drive),
-            noise_scale: Coef::new(derived.noise_scale),
+            g_drive,
+            noise_scale,
             window: cfg.window.max(1),
             switch_margin: cfg.switch_margin,
             steps_per_robot_step: cfg.steps_per_robot_step,
@@ -255,6 +268,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             network_steps: 0,
             integer_weights,
             bias_in_window: true,
+            noise_in_window,
         }
     }
 
@@ -300,7 +314,14 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         let p = &self.neuron;
         let mut input_spiked = [false; N];
         for (i, &drive_current) in drive_currents.iter().enumerate() {
-            let current = drive_current + self.noise.sample(self.noise_scale);
+            let current = if S::HAS_WAYS && self.noise_in_window {
+                let noise = self
+                    .noise
+                    .sample_in_range::<S, { way::SPLIT }>(self.noise_scale);
+                drive_current.add_in_range(noise)
+            } else {
+                drive_current + self.noise.sample(self.noise_scale)
+            };
             let spiked = self.input[i].step(p, current);
             input_spiked[i] = spiked;
             spikes.0[i] = spikes.0[i].saturating_add(u16::from(spiked));
@@ -494,6 +515,39 @@ mod tests {
             row.fill(if k % 2 == 0 { 16.0 } else { -17.0 });
         }
         currents_match(&cfg);
+    }
+
+    #[test]
+    fn the_input_currents_in_their_window_are_the_saturating_ones_bit_for_bit() {
+        use crate::scalar::way::SPLIT;
+        // The preset's factor (σ = 2), and the largest the window allows, on 200,000 draws,
+        // with the largest drive current it allows.
+        for sigma in [2.0, 4095.9 / 1.732_050_807_568_877_2] {
+            let scale = NoiseSource::scale::<Fixed>(sigma);
+            assert_eq!(scale.way(), SPLIT);
+            let drive = Fixed::from_f64(-8191.99);
+            let (mut a, mut b) = (NoiseSource::new(4), NoiseSource::new(4));
+            for _ in 0..200_000 {
+                let plain = drive + a.sample(scale);
+                let in_range = drive.add_in_range(b.sample_in_range::<Fixed, SPLIT>(scale));
+                assert_eq!(plain, in_range, "σ = {sigma}");
+            }
+        }
+        let takes = |sigma: f64, g_drive: f64| {
+            let cfg = BsnConfig::<2> {
+                noise_sigma: sigma,
+                g_drive,
+                ..BsnConfig::diagonal()
+            };
+            Bsn::<Fixed, 2>::new(&cfg, 1).noise_in_window
+        };
+        assert!(takes(2.0, 40.0));
+        assert!(takes(2.0, 8191.0));
+        assert!(!takes(2.0, 8192.0));
+        assert!(!takes(4096.0 / 1.732_050_807_568_877_2, 40.0));
+        // A factor below 1 is a fraction, not a split parameter.
+        assert!(!takes(0.1, 40.0));
+        assert!(!Bsn::<f64, 2>::new(&BsnConfig::diagonal(), 1).noise_in_window);
     }
 
     #[test]

@@ -56,6 +56,14 @@ impl NoiseSource {
         scale * S::from_q16(self.next_q16())
     }
 
+    /// [`sample`](Self::sample) for a `scale` whose way is `WAY`, multiplied without
+    /// saturation ([`Coef::times_in_range_by_way`]): the same bits where `|scale| < 2¹⁴`, since
+    /// `|next_q16()| < 2¹⁷` units of 2⁻¹⁶.
+    #[inline(always)]
+    pub fn sample_in_range<S: Scalar, const WAY: u8>(&mut self, scale: Coef<S>) -> S {
+        scale.times_in_range_by_way::<WAY>(S::from_q16(self.next_q16()))
+    }
+
     /// The factor that turns [`NoiseSource::next_q16`] into a deviate of standard deviation
     /// `sigma`.
     pub fn scale<S: Scalar>(sigma: f64) -> Coef<S> {

@@ -861,6 +861,9 @@ impl Scalar for Fixed {
             // with s = 1, a product out of any range a caller shows.
             let y = self.to_bits().wrapping_shr(c.round.get());
             Fixed::from_bits(y.wrapping_add(1) >> 1)
+        } else if WAY == way::SPLIT {
+            // The split way without its saturation: the rounded quotient's low word.
+            Fixed::from_bits(c.split_halves(self, c.down.get()).0)
         } else {
             c.scale_by_way::<WAY>(self)
         }
@@ -1297,6 +1300,12 @@ mod tests {
                 p * x,
                 "{p:?}"
             );
+            // A split parameter (above 1, not an integer) on a product inside the range.
+            let k = Coef::<Fixed>::new(1.0 + f64::from(next() as u32 >> 20) / 3.0);
+            let x = Fixed::from_bits(next() >> 14);
+            if k.way() == way::SPLIT {
+                assert_eq!(k.times_in_range_by_way::<{ way::SPLIT }>(x), k * x, "{k:?}");
+            }
         }
     }
 
