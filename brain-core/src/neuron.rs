@@ -107,6 +107,9 @@ pub struct NeuronParams<S: Scalar> {
     /// Set from the parameters themselves, which cannot change afterwards (the fields are
     /// private).
     class_one_ways: bool,
+    /// `class_one_ways` with one Euler step per network step (the default): the network
+    /// step is that Euler step alone, without the loop over sub-steps.
+    class_one_single: bool,
 }
 
 /// Where the class-I Euler step needs no saturation: `−V ≤ v < V`, `−U ≤ u < U` and
@@ -206,6 +209,12 @@ impl NeuronConfig {
 }
 
 impl<S: Scalar> NeuronParams<S> {
+    /// Sets `class_one_single` from `class_one_ways` and `substeps`.
+    fn with_single_step(mut self) -> Self {
+        self.class_one_single = self.class_one_ways && self.substeps == 1;
+        self
+    }
+
     /// Converts the configuration. `substeps = 0` is treated as 1.
     pub fn new(cfg: &NeuronConfig) -> Self {
         Self::with(cfg, &cfg.derive())
@@ -239,7 +248,9 @@ impl<S: Scalar> NeuronParams<S> {
                 // k1 by the integer way, which the ways just compared make its own.
                 && k1.times_by_way::<{ way::INTEGER }>(S::ONE).within(Window::bound(WINDOW.k1))
                 && k0.within(Window::bound(WINDOW.k0)),
+            class_one_single: false,
         }
+        .with_single_step()
     }
 }
 
@@ -264,6 +275,10 @@ impl<S: Scalar> Izhikevich<S> {
     /// Advances one network step under input current `i`; returns whether it spiked.
     #[inline(always)]
     pub fn step(&mut self, p: &NeuronParams<S>, i: S) -> bool {
+        if S::HAS_WAYS && p.class_one_single {
+            use way::{HIGH, INTEGER, POWER_OF_TWO};
+            return self.class_one_step::<HIGH, INTEGER, HIGH, HIGH, POWER_OF_TWO>(p, i);
+        }
         let mut spiked = self.euler_step(p, i);
         // `substeps ≥ 1` (`NeuronParams::new`): the first Euler step is above.
         for _ in 1..p.substeps {
@@ -399,7 +414,9 @@ mod tests {
     #[test]
     fn the_class_one_neuron_in_fixed_point_has_its_own_euler_step() {
         let own = |cfg: &NeuronConfig| NeuronParams::<Fixed>::new(cfg).class_one_ways;
+        let single = |cfg: &NeuronConfig| NeuronParams::<Fixed>::new(cfg).class_one_single;
         assert!(own(&NeuronConfig::CLASS_1));
+        assert!(single(&NeuronConfig::CLASS_1));
         // k1 = 4.1 is not an integer; four sub-steps make dt = 1/8, still a power of two.
         assert!(!own(&NeuronConfig::CLASS_1_VARIANT));
         let fine = NeuronConfig {
@@ -407,6 +424,7 @@ mod tests {
             ..NeuronConfig::CLASS_1
         };
         assert!(own(&fine));
+        assert!(!single(&fine));
         let odd_step = NeuronConfig {
             h: 0.3,
             ..NeuronConfig::CLASS_1
