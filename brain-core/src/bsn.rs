@@ -11,7 +11,7 @@
 //! and a challenger must beat the current winner's count by more than `switch_margin`
 //! spikes (0 in the paper's test: the plain most-spikes rule).
 
-use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams};
+use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams, saturated_count};
 use crate::noise::NoiseSource;
 use crate::observer::Observer;
 use crate::scalar::{Coef, Scalar, way};
@@ -197,7 +197,9 @@ pub struct Bsn<S: Scalar, const N: usize> {
 
     input_spiked: [bool; N],
     wta_spiked: [bool; N],
-    window_counts: [u16; N],
+    /// Each WTA neuron's spikes in the window so far (a window of at most `u32::MAX`
+    /// network steps cannot wrap them).
+    window_counts: [u32; N],
     window_step: u32,
     winner: Option<usize>,
     network_steps: u32,
@@ -298,14 +300,16 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     }
 
     /// One network step with the input neurons' drive currents (the noise is added here);
-    /// adds the input and WTA neurons' spikes to `spikes`. `wta_syn_rest`: which WTA
+    /// adds the input and WTA neurons' spikes to `spikes` (32-bit counts, which a robot step
+    /// of at most `u32::MAX` network steps cannot wrap; `saturated_count` makes them the
+    /// output's). `wta_syn_rest`: which WTA
     /// neurons' synapses are known to be at rest ([`AlphaSynapse::step_unless_at_rest`]: a
     /// WTA neuron that loses stays silent for whole robot steps, and its synapse comes to
     /// rest; the input neurons fire all the time).
     fn network_step(
         &mut self,
         drive_currents: &[S; N],
-        spikes: &mut ([u16; N], [u16; N]),
+        spikes: &mut ([u32; N], [u32; N]),
         wta_syn_rest: &mut [bool; N],
         observer: &mut impl Observer<S>,
     ) {
@@ -324,7 +328,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             };
             let spiked = self.input[i].step(p, current);
             input_spiked[i] = spiked;
-            spikes.0[i] = spikes.0[i].saturating_add(u16::from(spiked));
+            spikes.0[i] = spikes.0[i].wrapping_add(u32::from(spiked));
         }
         let mut wta_spiked = [false; N];
         // `S::HAS_WAYS` first: in f64 the window's code is not compiled at all.
@@ -345,8 +349,8 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             };
             let spiked = self.wta[j].step(p, current);
             wta_spiked[j] = spiked;
-            self.window_counts[j] = self.window_counts[j].saturating_add(u16::from(spiked));
-            spikes.1[j] = spikes.1[j].saturating_add(u16::from(spiked));
+            self.window_counts[j] = self.window_counts[j].wrapping_add(u32::from(spiked));
+            spikes.1[j] = spikes.1[j].wrapping_add(u32::from(spiked));
         }
         for i in 0..N {
             self.input_syn[i].step(&self.synapse, input_spiked[i]);
@@ -397,11 +401,13 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     /// Ends a read-out window: the most active WTA neuron wins; ties keep the previous choice,
     /// and a challenger needs more than `switch_margin` spikes over the current winner.
     fn close_window(&mut self) {
-        let best = self.window_counts.iter().copied().max().unwrap_or(0);
-        let leaders = self.window_counts.iter().filter(|&&c| c == best).count();
+        // The window's counts as `u16`s saturated (a window may be longer than `u16::MAX`).
+        let counts = self.window_counts.map(saturated_count);
+        let best = counts.iter().copied().max().unwrap_or(0);
+        let leaders = counts.iter().filter(|&&c| c == best).count();
         if best > 0 && leaders == 1 {
-            let leader = self.window_counts.iter().position(|&c| c == best);
-            let holder = self.winner.map_or(0, |w| self.window_counts[w]);
+            let leader = counts.iter().position(|&c| c == best);
+            let holder = self.winner.map_or(0, |w| counts[w]);
             if self.winner.is_none() || best > holder.saturating_add(self.switch_margin) {
                 self.winner = leader;
             }
@@ -421,8 +427,8 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         }
         let mut out = BsnOutput {
             winner: None,
-            input_spikes: spikes.0,
-            wta_spikes: spikes.1,
+            input_spikes: spikes.0.map(saturated_count),
+            wta_spikes: spikes.1.map(saturated_count),
         };
         out.winner = self.winner;
         out

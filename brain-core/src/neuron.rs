@@ -174,6 +174,15 @@ const _: () = {
     assert!(w.u + (w.v / 4 + w.u) / 4 + 1 < 32768);
 };
 
+/// A spike count kept in 32 bits (one spike a network step at most, so a robot step or a
+/// window of up to `u32::MAX` network steps cannot wrap it) as the networks report it:
+/// saturated at `u16::MAX`, as a `u16` count kept by saturating additions would be. Counting
+/// in 32 bits and saturating once saves a saturation a spike on a Cortex-M.
+#[inline]
+pub(crate) fn saturated_count(count: u32) -> u16 {
+    u16::try_from(count).unwrap_or(u16::MAX)
+}
+
 /// The ways to multiply ([`Coef::way`]) of `k2`, `k1`, `a`, `b` and `dt` for which the Euler
 /// step is compiled with them: `k2`, `a`, `b` below 0.25 in magnitude, `k1` an integer, `dt`
 /// a power of two. The same bits as choosing at every product; five choices fewer an Euler
@@ -410,6 +419,14 @@ impl<S: Scalar> Izhikevich<S> {
 mod tests {
     use super::*;
     use crate::scalar::Fixed;
+
+    #[test]
+    fn a_spike_count_saturates_as_a_u16_count_would() {
+        for (count, reported) in [(0, 0), (1, 1), (65_535, 65_535), (65_536, 65_535)] {
+            assert_eq!(saturated_count(count), reported);
+        }
+        assert_eq!(saturated_count(u32::MAX), u16::MAX);
+    }
 
     #[test]
     fn the_class_one_neuron_in_fixed_point_has_its_own_euler_step() {
