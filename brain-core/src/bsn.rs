@@ -269,7 +269,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             winner: None,
             network_steps: 0,
             integer_weights,
-            bias_in_window: true,
+            bias_in_window: S::HAS_WAYS,
             noise_in_window,
         }
     }
@@ -278,7 +278,8 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     pub fn set_bias(&mut self, bias: [S; N]) {
         self.bias = bias;
         let bound = CurrentWindow::bound(CURRENT_WINDOW.bias);
-        self.bias_in_window = bias.iter().all(|b| b.within(bound));
+        // Asked in an arithmetic with ways only, where the window is used.
+        self.bias_in_window = S::HAS_WAYS && S::all_within(&bias, bound);
     }
 
     /// The bias currents of the WTA neurons.
