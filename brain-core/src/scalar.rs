@@ -23,6 +23,11 @@
 //!   make spike trains drift from the reference near threshold by up to 8 %. A `Coef` product
 //!   is still one 32 × 32 → 64-bit multiply, a rounding shift and a saturation.
 //!
+//! - Where an equation cannot leave the range (a window of its state, inputs and parameters,
+//!   proven in its doc comment), it uses [`Scalar::add_in_range`] and its kin: plain
+//!   wrapping operations in fixed point, the same bits as the saturating ones there, and
+//!   one instruction a sum instead of three on a Cortex-M3.
+//!
 //! None of these operations can panic, in debug or release.
 
 use core::fmt;
