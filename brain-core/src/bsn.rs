@@ -492,13 +492,7 @@ mod tests {
         let mut bsn = Bsn::<Fixed, N>::new(cfg, 3);
         assert!(bsn.integer_weights);
         let mut rng = NoiseSource::new(5);
-        let mut pick = |w: i32| {
-            let edge = [-(w << 16), (w << 16) - 1, 0];
-            match rng.next_u32() % 4 {
-                k @ 0..=2 => edge[k as usize],
-                _ => (rng.next_u32() % ((2 * w as u32) << 16)) as i32 - (w << 16),
-            }
-        };
+        let mut pick = |w: i32| rng.bits_in_window(w);
         for _ in 0..20_000 {
             let bias = core::array::from_fn(|_| Fixed::from_bits(pick(CURRENT_WINDOW.bias)));
             bsn.set_bias(bias);

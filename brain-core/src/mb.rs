@@ -664,13 +664,7 @@ mod tests {
         assert!(mb.weights_in_premotor_window());
         let w_max = mb.stdp.w_max();
         let mut rng = NoiseSource::new(9);
-        let mut pick = |w: i32| {
-            let edge = [-(w << 16), (w << 16) - 1, 0];
-            match rng.next_u32() % 4 {
-                k @ 0..=2 => edge[k as usize],
-                _ => (rng.next_u32() % ((2 * w as u32) << 16)) as i32 - (w << 16),
-            }
-        };
+        let mut pick = |w: i32| rng.bits_in_window(w);
         for _ in 0..20_000 {
             let s_odor: [Fixed; O] =
                 core::array::from_fn(|_| Fixed::from_bits(pick(PREMOTOR_WINDOW.s)));

@@ -85,6 +85,20 @@ impl NoiseSource {
 }
 
 #[cfg(test)]
+impl NoiseSource {
+    /// For the windows' tests: the bits of a 16.16 value in `[−bound, bound)`, one of its
+    /// edges (`−bound`, the last value below `bound`, zero) a quarter of the time each,
+    /// uniform over it otherwise.
+    pub(crate) fn bits_in_window(&mut self, bound: i32) -> i32 {
+        let edges = [-(bound << 16), (bound << 16) - 1, 0];
+        match self.next_u32() % 4 {
+            k @ 0..=2 => edges[k as usize],
+            _ => (self.next_u32() % ((2 * bound as u32) << 16)) as i32 - (bound << 16),
+        }
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
