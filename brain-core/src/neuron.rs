@@ -116,7 +116,7 @@ pub struct NeuronParams<S: Scalar> {
 /// `−I ≤ i < I` (the state and the input), for parameters with `−K1 ≤ k1 < K1` and
 /// `−K0 ≤ k0 < K0` besides the class-I ways (`|k2|`, `|a|`, `|b|` below 1/4, `dt` a power of
 /// two from 1/2 down). There no operation of the step can leave the 16.16 range (±32768):
-/// - `v² < V² = 16384`, `|k2 · v²| ≤ V²/4 = 4096` (rounded: a unit of the last place more
+/// - `v² ≤ V² = 16384`, `|k2 · v²| ≤ V²/4 = 4096` (rounded: a unit of the last place more
 ///   at most, here and below), `|k1 · v| ≤ K1 · V = 2176`;
 /// - so every partial sum of `k2 v² + k1 v + k0 − u + i` is below
 ///   `4096 + 2176 + 2048 + 8192 + 8192 = 24704` in magnitude;
@@ -126,9 +126,9 @@ pub struct NeuronParams<S: Scalar> {
 /// Inside the window the step's sums and the two products that could saturate (`v · v`,
 /// `k1 · v`) are computed without saturation ([`Scalar::add_in_range`]), and the products
 /// by `dt` by a rounding shift that is exact only away from the range's end: the same bits
-/// as the saturating step; a step starting outside the window is the saturating one. The reset's `u + d` keeps
-/// its saturation. Measured (`host-sim batch`, seeds 1–20 of each of the seven scenarios,
-/// 21 million Euler steps): none started outside.
+/// as the saturating step. A step starting outside the window is the saturating one; the
+/// reset's `u + d` keeps its saturation. Measured (`host-sim batch`, seeds 1–20 of each of
+/// the seven scenarios, 21 million Euler steps): none started outside.
 pub const WINDOW: Window = Window {
     v: 128,
     u: 8192,
@@ -371,7 +371,7 @@ impl<S: Scalar> Izhikevich<S> {
     /// saturation where the step starts inside [`WINDOW`] (the same bits: nothing there can
     /// leave the range), and by `euler_step_by` itself elsewhere. On a Cortex-M3, which has
     /// no saturating addition, a saturated sum is three instructions and a plain one one:
-    /// the step takes some 75 instructions instead of 105 (docs/decisions/0010). Out of line
+    /// the step takes some 60 instructions instead of 105 (docs/decisions/0010). Out of line
     /// on 32-bit targets as `euler_step_by` is, with the window's test inside, so that each
     /// neuron's update calls one function.
     #[cfg_attr(target_pointer_width = "32", inline(never))]

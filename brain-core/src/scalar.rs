@@ -143,7 +143,9 @@ pub trait Scalar:
         self * o
     }
     /// [`mul_coef_by_way`](Self::mul_coef_by_way) for a product the caller has shown to be
-    /// inside the range: in fixed point the integer way then needs no saturation.
+    /// inside the range, `WAY` being `c`'s way: in fixed point the integer and the split
+    /// ways then need no saturation, and the power-of-two way rounds in fewer instructions.
+    /// The same bits as `mul_coef_by_way` there.
     #[inline(always)]
     fn mul_coef_in_range_by_way<const WAY: u8>(self, c: Self::CoefRepr) -> Self {
         self.mul_coef_by_way::<WAY>(c)
