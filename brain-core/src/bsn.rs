@@ -14,7 +14,7 @@
 use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams, saturated_count};
 use crate::noise::NoiseSource;
 use crate::observer::Observer;
-use crate::scalar::{Coef, Scalar, way};
+use crate::scalar::{Coef, Scalar, way, whole};
 use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseDerived, SynapseParams};
 
 /// Parameters of a BSN with `N` drives and `N` behaviors.
@@ -156,13 +156,15 @@ impl CurrentWindow {
     pub const fn fits(&self, n: usize) -> bool {
         n <= 5 && self.bias + 2 * (n as i32) * self.w * self.s < 32768
     }
-
-    /// `b` as a number of the arithmetic.
-    #[inline(always)]
-    fn bound<S: Scalar>(b: i32) -> S {
-        S::from_q16(b << 16)
-    }
 }
+
+/// The bounds of the input neurons' window (`Bsn`'s `noise_in_window`): the noise factor
+/// below [`NOISE_FACTOR_WINDOW`] and `g_drive` below [`G_DRIVE_WINDOW`] in magnitude keep
+/// `|g_drive · drive| < 2¹³` and the noise (`|q| < 2¹⁷` units of 2⁻¹⁶ times the factor)
+/// below 2¹³, so their sum is inside the range.
+pub const NOISE_FACTOR_WINDOW: i32 = 1 << 12;
+/// See [`NOISE_FACTOR_WINDOW`].
+pub const G_DRIVE_WINDOW: i32 = 1 << 13;
 
 /// Result of one robot step of the BSN.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -209,9 +211,8 @@ pub struct Bsn<S: Scalar, const N: usize> {
     /// Whether every bias is inside [`CURRENT_WINDOW`] (set with the bias).
     bias_in_window: bool,
     /// Whether the input neurons' currents need no saturation: the noise's factor a split
-    /// parameter (the fixed-point way [`way::SPLIT`]) below 2¹² and `g_drive` below 2¹³ in
-    /// magnitude, so that `|g_drive · drive| < 2¹³`, the noise (`|q| < 2¹⁷` units of 2⁻¹⁶
-    /// times the factor) below 2¹³, and their sum inside the range. In fixed point only.
+    /// parameter (the fixed-point way [`way::SPLIT`]) inside [`NOISE_FACTOR_WINDOW`] and
+    /// `g_drive` inside [`G_DRIVE_WINDOW`]. In fixed point only.
     noise_in_window: bool,
 }
 
@@ -229,13 +230,10 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             cfg.w.map(|row| row.map(Coef::<S>::new)),
             cfg.y.map(|row| row.map(Coef::<S>::new)),
         );
-        let bound = CurrentWindow::bound::<S>(CURRENT_WINDOW.w);
         let mut integer_weights = S::HAS_WAYS && CURRENT_WINDOW.fits(N);
         for row in w.iter().chain(&y) {
             for c in row {
-                // The weight by the integer way, which the first test makes its own.
-                integer_weights &= c.way() == way::INTEGER
-                    && c.times_by_way::<{ way::INTEGER }>(S::ONE).within(bound);
+                integer_weights &= c.is_integer_within(CURRENT_WINDOW.w);
             }
         }
         let (g_drive, noise_scale) = (
@@ -244,8 +242,8 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         );
         let noise_in_window = S::HAS_WAYS
             && noise_scale.way() == way::SPLIT
-            && (noise_scale * S::ONE).within(S::from_q16(1 << 28))
-            && (g_drive * S::ONE).within(S::from_q16(1 << 29));
+            && (noise_scale * S::ONE).within(whole(NOISE_FACTOR_WINDOW))
+            && (g_drive * S::ONE).within(whole(G_DRIVE_WINDOW));
         Bsn {
             neuron,
             synapse: SynapseParams::with(&derived.synapse),
@@ -277,7 +275,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     /// Sets the bias current of every WTA neuron (the behavior evaluation's output).
     pub fn set_bias(&mut self, bias: [S; N]) {
         self.bias = bias;
-        let bound = CurrentWindow::bound(CURRENT_WINDOW.bias);
+        let bound = whole(CURRENT_WINDOW.bias);
         // Asked in an arithmetic with ways only, where the window is used.
         self.bias_in_window = S::HAS_WAYS && S::all_within(&bias, bound);
     }
@@ -335,10 +333,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         // `S::HAS_WAYS` first: in f64 the window's code is not compiled at all.
         let in_window = S::HAS_WAYS && self.integer_weights && self.bias_in_window && {
             let synapses = self.input_syn.iter().chain(&self.wta_syn);
-            S::all_within(
-                synapses.map(|syn| &syn.s),
-                CurrentWindow::bound(CURRENT_WINDOW.s),
-            )
+            S::all_within(synapses.map(|syn| &syn.s), whole(CURRENT_WINDOW.s))
         };
         // `j` indexes the weights' columns and four arrays of the network's own.
         #[allow(clippy::needless_range_loop)]

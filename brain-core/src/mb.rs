@@ -21,7 +21,7 @@
 
 use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams};
 use crate::observer::Observer;
-use crate::scalar::{Coef, Scalar, way};
+use crate::scalar::{Coef, Scalar, way, whole};
 use crate::stdp::{PlasticSynapses, StdpConfig, StdpDerived, StdpParams, TracesAtRest};
 use crate::synapse::{AlphaSynapse, SynapseConfig, SynapseDerived, SynapseParams};
 
@@ -61,12 +61,6 @@ impl PremotorWindow {
     pub const fn fits(&self, odors: usize) -> bool {
         let n = odors as i32;
         odors <= 5 && (3 * self.w + n * self.w_max) * self.s + n < 32768
-    }
-
-    /// `b` as a number of the arithmetic.
-    #[inline(always)]
-    fn bound<S: Scalar>(b: i32) -> S {
-        S::from_q16(b << 16)
     }
 }
 
@@ -380,16 +374,11 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
     /// brain is built, 512 bytes deeper.
     #[inline]
     fn weights_in_premotor_window(&self) -> bool {
-        let bound = PremotorWindow::bound::<S>(PREMOTOR_WINDOW.w);
-        // Each weight by the integer way, which the test before makes its own.
-        let integer = |c: Coef<S>| {
-            c.way() == way::INTEGER && c.times_by_way::<{ way::INTEGER }>(S::ONE).within(bound)
-        };
         S::HAS_WAYS
             && PREMOTOR_WINDOW.fits(O)
-            && integer(self.w_excitatory)
-            && integer(self.w_inhibitory)
-            && self.stdp.w_max() < PremotorWindow::bound(PREMOTOR_WINDOW.w_max)
+            && self.w_excitatory.is_integer_within(PREMOTOR_WINDOW.w)
+            && self.w_inhibitory.is_integer_within(PREMOTOR_WINDOW.w)
+            && self.stdp.w_max() < whole(PREMOTOR_WINDOW.w_max)
     }
 
     /// Runs one robot step: `steps_per_robot_step` network steps with `input` held, then the
@@ -476,10 +465,7 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         ];
         // `S::HAS_WAYS` first: in f64 the window's code is not compiled at all.
         let in_window = S::HAS_WAYS && weights_in_window && {
-            S::all_within(
-                s_odor.iter().chain(&s),
-                PremotorWindow::bound(PREMOTOR_WINDOW.s),
-            )
+            S::all_within(s_odor.iter().chain(&s), whole(PREMOTOR_WINDOW.s))
         };
         let [i_escape, i_approach] = if in_window {
             self.premotor_currents_in_window(&s_odor, s)

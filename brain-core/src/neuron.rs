@@ -10,7 +10,7 @@
 //! each Euler step (plain forward Euler). After each Euler step `v` is clamped below at
 //! `v_min`, so strong inhibition cannot make Euler diverge.
 
-use crate::scalar::{Coef, Scalar, way};
+use crate::scalar::{Coef, Scalar, way, whole};
 
 /// Parameters of an Izhikevich neuron, in Izhikevich's units (mV, ms-like time units).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -158,12 +158,6 @@ impl Window {
     pub const fn dv_bound(&self) -> i32 {
         self.v * self.v / 4 + self.k1 * self.v + self.k0 + self.u + self.i
     }
-
-    /// `b` as a number of the arithmetic.
-    #[inline(always)]
-    fn bound<S: Scalar>(b: i32) -> S {
-        S::from_q16(b << 16)
-    }
 }
 
 // The proof of `WINDOW`, checked when the crate is compiled: `v²` below the range, `dv` with
@@ -218,12 +212,6 @@ impl NeuronConfig {
 }
 
 impl<S: Scalar> NeuronParams<S> {
-    /// Sets `class_one_single` from `class_one_ways` and `substeps`.
-    fn with_single_step(mut self) -> Self {
-        self.class_one_single = self.class_one_ways && self.substeps == 1;
-        self
-    }
-
     /// Converts the configuration. `substeps = 0` is treated as 1.
     pub fn new(cfg: &NeuronConfig) -> Self {
         Self::with(cfg, &cfg.derive())
@@ -240,6 +228,9 @@ impl<S: Scalar> NeuronParams<S> {
             Coef::new(derived.dt),
         );
         let k0 = S::from_f64(cfg.k0);
+        let class_one_ways = [k2.way(), k1.way(), a.way(), b.way(), dt.way()] == CLASS_ONE_WAYS
+            && k1.is_integer_within(WINDOW.k1)
+            && k0.within(whole(WINDOW.k0));
         NeuronParams {
             a,
             b,
@@ -253,13 +244,9 @@ impl<S: Scalar> NeuronParams<S> {
             v0: S::from_f64(cfg.v0),
             dt,
             substeps,
-            class_one_ways: [k2.way(), k1.way(), a.way(), b.way(), dt.way()] == CLASS_ONE_WAYS
-                // k1 by the integer way, which the ways just compared make its own.
-                && k1.times_by_way::<{ way::INTEGER }>(S::ONE).within(Window::bound(WINDOW.k1))
-                && k0.within(Window::bound(WINDOW.k0)),
-            class_one_single: false,
+            class_one_ways,
+            class_one_single: class_one_ways && substeps == 1,
         }
-        .with_single_step()
     }
 }
 
@@ -382,9 +369,8 @@ impl<S: Scalar> Izhikevich<S> {
         i: S,
     ) -> bool {
         let (v, u) = (self.v, self.u);
-        let inside = v.within(Window::bound(WINDOW.v))
-            && u.within(Window::bound(WINDOW.u))
-            && i.within(Window::bound(WINDOW.i));
+        let inside =
+            v.within(whole(WINDOW.v)) && u.within(whole(WINDOW.u)) && i.within(whole(WINDOW.i));
         if !inside {
             return self.euler_step_by::<K2, K1, A, B, DT>(p, i);
         }

@@ -191,6 +191,13 @@ pub trait Scalar:
     }
 }
 
+/// The whole number `n` (`|n| < 2¹⁵`) as a number of the arithmetic, exactly: the windows'
+/// bounds.
+#[inline(always)]
+pub(crate) fn whole<S: Scalar>(n: i32) -> S {
+    S::from_q16(n << 16)
+}
+
 /// A model parameter that multiplies a state variable: `coef * x` is `x` scaled by the
 /// parameter, computed with the parameter's full precision (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -230,6 +237,17 @@ impl<S: Scalar> Coef<S> {
     #[inline]
     pub fn way(self) -> u8 {
         S::coef_way(self.0)
+    }
+
+    /// Whether this parameter is an integer of the fixed-point way [`way::INTEGER`] (an
+    /// exact product) with `−bound ≤ self < bound`: the test of the windows' weights. False
+    /// in an arithmetic with one way.
+    pub(crate) fn is_integer_within(self, bound: i32) -> bool {
+        // Its value by the integer way, which the first test makes its own.
+        self.way() == way::INTEGER
+            && self
+                .times_by_way::<{ way::INTEGER }>(S::ONE)
+                .within(whole(bound))
     }
 
     /// The parameter as a plain number of the arithmetic (rounded to nearest).
