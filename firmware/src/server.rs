@@ -23,9 +23,9 @@ use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, PreparedConfig, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
 use hil_protocol::{
-    CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameError, HostMsg, HostMsgDecoder, MAX_FRAME,
-    MAX_REPORT, MAX_SHORT_FRAME, PROTOCOL_VERSION, Preset, QueryKind, SCHEMA, StopReason,
-    check_hello, encode, fnv1a, stop_frame,
+    CommandRef, CoreMsg, ErrorCode, FAILSAFE_TIMEOUT_MS, FrameError, HostMsg, HostMsgDecoder,
+    MAX_FRAME, MAX_REPORT, MAX_SHORT_FRAME, PROTOCOL_VERSION, Preset, QueryKind, SCHEMA,
+    StopReason, check_hello, encode, fnv1a, stop_frame,
 };
 
 /// Identifies the firmware build in the `HelloAck`: FNV-1a of the package version, low 32
@@ -90,33 +90,6 @@ impl AnyBrain {
         AnyBrain::Two(Brain::from_prepared(prepared, seed))
     }
 
-    /// One robot step.
-    #[cfg(not(feature = "cycles"))]
-    fn step(&mut self, frame: &SensorFrame) -> Option<StepOutput> {
-        match self {
-            AnyBrain::Empty => None,
-            AnyBrain::Two(b) => Some(b.step(frame)),
-            #[cfg(feature = "bsn-test")]
-            AnyBrain::Four(b) => Some(b.step(frame)),
-        }
-    }
-
-    /// One robot step; `observer` sees its parts. (Not used for the default image: calling
-    /// `step_observed` with `()` there instead of `step` cost 24 bytes of flash.)
-    #[cfg(feature = "cycles")]
-    fn step(
-        &mut self,
-        frame: &SensorFrame,
-        observer: &mut impl Observer<Scalar>,
-    ) -> Option<StepOutput> {
-        match self {
-            AnyBrain::Empty => None,
-            AnyBrain::Two(b) => Some(b.step_observed(frame, observer)),
-            #[cfg(feature = "bsn-test")]
-            AnyBrain::Four(b) => Some(b.step_observed(frame, observer)),
-        }
-    }
-
     fn digest(&self) -> Option<u64> {
         match self {
             AnyBrain::Empty => None,
@@ -134,6 +107,18 @@ impl AnyBrain {
             AnyBrain::Four(b) => Some(b.report()),
         }
     }
+}
+
+/// One robot step, out of line: inlined into `Server::sensors`, the networks' loops took
+/// some 700 instructions more per robot step (`cargo xtask perf fixed`), from the compiler's
+/// other choices of registers alone.
+#[inline(never)]
+fn step<const N: usize>(
+    brain: &mut Brain<Scalar, N>,
+    frame: &SensorFrame,
+    observer: &mut impl brain_core::Observer<Scalar>,
+) -> StepOutput {
+    brain.step_observed(frame, observer)
 }
 
 /// The fail-safe's watch over the host's sensor frames.
@@ -309,13 +294,18 @@ impl Server {
             self.watch = Watch::Fed;
             return Some(Reply::Command(self.command_len));
         }
-        #[cfg(not(feature = "cycles"))]
-        let Some(out) = self.brain.step(frame) else {
-            return self.error(ErrorCode::NotConfigured);
-        };
+        // Matched here rather than in a method of `AnyBrain` returning `Option<StepOutput>`:
+        // that option was copied twice on its way here (549 bytes each, some 1,100
+        // instructions a robot step).
         #[cfg(feature = "cycles")]
-        let Some(out) = self.brain.step(frame, &mut self.cycles) else {
-            return self.error(ErrorCode::NotConfigured);
+        let observer = &mut self.cycles;
+        #[cfg(not(feature = "cycles"))]
+        let observer = &mut ();
+        let out = match &mut self.brain {
+            AnyBrain::Empty => return self.error(ErrorCode::NotConfigured),
+            AnyBrain::Two(b) => step(b, frame, observer),
+            #[cfg(feature = "bsn-test")]
+            AnyBrain::Four(b) => step(b, frame, observer),
         };
         if self.watch == Watch::Stopped {
             info!(
@@ -326,7 +316,10 @@ impl Server {
         self.watch = Watch::Fed;
         // Fits MAX_FRAME (hil-protocol checks it); on failure the host times out and asks
         // again, and the step is not repeated only if it was kept.
-        let reply = CoreMsg::Command(out.command, out.telemetry);
+        let reply = CommandRef {
+            command: &out.command,
+            telemetry: &out.telemetry,
+        };
         #[cfg(feature = "cycles")]
         let t0 = crate::board::ticks();
         let len = encode(&reply, &mut self.command).ok()?.len();

@@ -52,7 +52,7 @@ pub use frame::{
 pub use handshake::{
     LAYOUT, Mismatch, PROTOCOL_VERSION, SCHEMA, Version, check_hello, check_hello_ack, fnv1a,
 };
-pub use msg::{CoreMsg, ErrorCode, HostMsg, MAX_REPORT, Preset, QueryKind, StopReason};
+pub use msg::{CommandRef, CoreMsg, ErrorCode, HostMsg, MAX_REPORT, Preset, QueryKind, StopReason};
 
 /// The brain-core version this protocol crate was built against (informational; the
 /// handshake compares [`PROTOCOL_VERSION`] and [`SCHEMA`]).

@@ -156,3 +156,30 @@ pub enum CoreMsg {
     /// (the next valid `Sensors` re-arms it), one `Panic` before the core halts.
     Stop(StopReason),
 }
+
+/// [`CoreMsg::Command`] by reference: it serializes to the same bytes as
+/// `CoreMsg::Command(command, telemetry)` (`tests/roundtrip.rs`), without moving the
+/// telemetry (some 550 bytes on a Cortex-M) into a message first. A core encodes its answer
+/// to every `Sensors` this way.
+#[derive(Clone, Copy, Debug)]
+pub struct CommandRef<'a> {
+    /// What the robot does now.
+    pub command: &'a MotorCommand,
+    /// What the brain did.
+    pub telemetry: &'a Telemetry,
+}
+
+/// `CoreMsg::Command`'s index among the variants (postcard encodes a variant by its index).
+const COMMAND_VARIANT: u32 = 1;
+
+impl Serialize for CommandRef<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeTupleVariant;
+        // What `derive(Serialize)` writes for the tuple variant `Command(_, _)`.
+        let mut variant =
+            serializer.serialize_tuple_variant("CoreMsg", COMMAND_VARIANT, "Command", 2)?;
+        variant.serialize_field(self.command)?;
+        variant.serialize_field(self.telemetry)?;
+        variant.end()
+    }
+}

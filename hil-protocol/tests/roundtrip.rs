@@ -3,8 +3,11 @@
 
 mod common;
 
+use brain_core::{MotorCommand, Telemetry};
 use common::*;
-use hil_protocol::{CRC, CoreMsg, DELIMITER, FrameDecoder, HostMsg, MAX_FRAME, StopReason};
+use hil_protocol::{
+    CRC, CommandRef, CoreMsg, DELIMITER, FrameDecoder, HostMsg, MAX_FRAME, StopReason,
+};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -104,6 +107,29 @@ fn largest_messages_round_trip() {
         "largest command",
         &CoreMsg::Command(largest_motor_command(), largest_telemetry()),
     );
+}
+
+#[test]
+fn a_command_by_reference_is_the_command_byte_for_byte() {
+    let cases = [
+        (motor_command(), telemetry()),
+        (largest_motor_command(), largest_telemetry()),
+        (MotorCommand::default(), Telemetry::default()),
+    ];
+    for (command, telemetry) in cases {
+        let by_ref = frame_of(&CommandRef {
+            command: &command,
+            telemetry: &telemetry,
+        });
+        assert_eq!(
+            by_ref,
+            frame_of(&CoreMsg::Command(command, telemetry.clone()))
+        );
+        // And it decodes as that message.
+        let mut dec = FrameDecoder::new();
+        let out: Vec<Result<CoreMsg, _>> = push_all(&mut dec, &by_ref);
+        assert_eq!(out, vec![Ok(CoreMsg::Command(command, telemetry))]);
+    }
 }
 
 #[test]
