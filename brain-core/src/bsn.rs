@@ -210,6 +210,11 @@ pub struct Bsn<S: Scalar, const N: usize> {
     integer_weights: bool,
     /// Whether every bias is inside [`CURRENT_WINDOW`] (set with the bias).
     bias_in_window: bool,
+    /// With `integer_weights`, the weights as whole numbers by WTA neuron: `w_in[j][i]` is
+    /// `W_ij` and `w_wta[j][k]` is `Y_kj` (zeros otherwise). The window's sum reads each
+    /// neuron's weights from one row of words instead of a column of parameters.
+    w_in: [[i32; N]; N],
+    w_wta: [[i32; N]; N],
     /// Whether the input neurons' currents need no saturation: the noise's factor a split
     /// parameter (the fixed-point way [`way::SPLIT`]) inside [`NOISE_FACTOR_WINDOW`] and
     /// `g_drive` inside [`G_DRIVE_WINDOW`]. In fixed point only.
@@ -240,6 +245,17 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             Coef::<S>::new(cfg.g_drive),
             Coef::<S>::new(derived.noise_scale),
         );
+        // The integer by the integer way: `1 · W` in 16.16 is W's bits shifted by 16.
+        let whole_number = |c: Coef<S>| c.times_by_way::<{ way::INTEGER }>(S::ONE).to_q16() >> 16;
+        let (mut w_in, mut w_wta) = ([[0; N]; N], [[0; N]; N]);
+        if integer_weights {
+            for j in 0..N {
+                for i in 0..N {
+                    w_in[j][i] = whole_number(w[i][j]);
+                    w_wta[j][i] = whole_number(y[i][j]);
+                }
+            }
+        }
         let noise_in_window = S::HAS_WAYS
             && noise_scale.way() == way::SPLIT
             && (noise_scale * S::ONE).within(whole(NOISE_FACTOR_WINDOW))
@@ -268,6 +284,8 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             network_steps: 0,
             integer_weights,
             bias_in_window: S::HAS_WAYS,
+            w_in,
+            w_wta,
             noise_in_window,
         }
     }
@@ -289,7 +307,23 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     pub fn step(&mut self, drives: &[S; N], observer: &mut impl Observer<S>) {
         let drive_currents = self.drive_currents(drives);
         let mut spikes = ([0; N], [0; N]);
-        self.network_step(&drive_currents, &mut spikes, &mut [false; N], observer);
+        let mut s_in_window = self.activations_in_window();
+        self.network_step(
+            &drive_currents,
+            &mut spikes,
+            &mut [false; N],
+            &mut s_in_window,
+            observer,
+        );
+    }
+
+    /// Whether every synaptic activation is inside [`CURRENT_WINDOW`] (false in an
+    /// arithmetic without ways, where the window is not used).
+    fn activations_in_window(&self) -> bool {
+        S::HAS_WAYS && {
+            let synapses = self.input_syn.iter().chain(&self.wta_syn);
+            S::all_within(synapses.map(|syn| &syn.s), whole(CURRENT_WINDOW.s))
+        }
     }
 
     /// The input neurons' currents from the drives, before the noise: `g_drive · drive`, the
@@ -310,6 +344,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         drive_currents: &[S; N],
         spikes: &mut ([u32; N], [u32; N]),
         wta_syn_rest: &mut [bool; N],
+        s_in_window: &mut bool,
         observer: &mut impl Observer<S>,
     ) {
         // The synapses step after every neuron has: the currents are those of the activations
@@ -331,10 +366,7 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         }
         let mut wta_spiked = [false; N];
         // `S::HAS_WAYS` first: in f64 the window's code is not compiled at all.
-        let in_window = S::HAS_WAYS && self.integer_weights && self.bias_in_window && {
-            let synapses = self.input_syn.iter().chain(&self.wta_syn);
-            S::all_within(synapses.map(|syn| &syn.s), whole(CURRENT_WINDOW.s))
-        };
+        let in_window = S::HAS_WAYS && self.integer_weights && self.bias_in_window && *s_in_window;
         // `j` indexes the weights' columns and four arrays of the network's own.
         #[allow(clippy::needless_range_loop)]
         for j in 0..N {
@@ -348,10 +380,18 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             self.window_counts[j] = self.window_counts[j].wrapping_add(u32::from(spiked));
             spikes.1[j] = spikes.1[j].wrapping_add(u32::from(spiked));
         }
+        // The activations' window for the next step, tested as the synapses step.
+        let bound = whole(CURRENT_WINDOW.s);
+        let mut next_in_window = S::HAS_WAYS;
         for i in 0..N {
             self.input_syn[i].step(&self.synapse, input_spiked[i]);
             self.wta_syn[i].step_unless_at_rest(&self.synapse, wta_spiked[i], &mut wta_syn_rest[i]);
+            if S::HAS_WAYS {
+                next_in_window &=
+                    self.input_syn[i].s.within(bound) & self.wta_syn[i].s.within(bound);
+            }
         }
+        *s_in_window = next_in_window;
         self.input_spiked = input_spiked;
         self.wta_spiked = wta_spiked;
         self.window_step += 1;
@@ -383,15 +423,18 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
     /// same sum without saturation, its products by the integer way. The same bits.
     #[inline(always)]
     fn wta_current_in_window(&self, j: usize) -> S {
-        let term = |w: Coef<S>, s: S| w.times_in_range_by_way::<{ way::INTEGER }>(s);
-        let mut current = self.bias[j];
-        for (w_i, syn) in self.w.iter().zip(&self.input_syn) {
-            current = current.add_in_range(term(w_i[j], syn.s));
+        // In fixed point (the only arithmetic that takes this sum) `to_q16` and `from_q16`
+        // are the value's bits, and an integer weight's product is its bits' (the integer
+        // way: `x · w` as a word).
+        let term = |w: i32, syn: &AlphaSynapse<S>| syn.s.to_q16().wrapping_mul(w);
+        let mut current = self.bias[j].to_q16();
+        for (&w, syn) in self.w_in[j].iter().zip(&self.input_syn) {
+            current = current.wrapping_add(term(w, syn));
         }
-        for (y_k, syn) in self.y.iter().zip(&self.wta_syn) {
-            current = current.add_in_range(term(y_k[j], syn.s));
+        for (&y, syn) in self.w_wta[j].iter().zip(&self.wta_syn) {
+            current = current.wrapping_add(term(y, syn));
         }
-        current
+        S::from_q16(current)
     }
 
     /// Ends a read-out window: the most active WTA neuron wins; ties keep the previous choice,
@@ -418,8 +461,15 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
         let drive_currents = self.drive_currents(drives);
         let mut spikes = ([0; N], [0; N]);
         let mut wta_syn_rest = [false; N];
+        let mut s_in_window = self.activations_in_window();
         for _ in 0..self.steps_per_robot_step {
-            self.network_step(&drive_currents, &mut spikes, &mut wta_syn_rest, observer);
+            self.network_step(
+                &drive_currents,
+                &mut spikes,
+                &mut wta_syn_rest,
+                &mut s_in_window,
+                observer,
+            );
         }
         let mut out = BsnOutput {
             winner: None,
@@ -511,6 +561,30 @@ mod tests {
             row.fill(if k % 2 == 0 { 16.0 } else { -17.0 });
         }
         currents_match(&cfg);
+    }
+
+    #[test]
+    fn a_robot_step_leaves_the_window_when_its_activations_do() {
+        // An input synapse's rise variable far above any spike train's: within a few network
+        // steps its activation leaves the window, and at its peak (some 5000, about τ_s steps
+        // in) WTA neuron 0's current 10 · s saturates. A robot step, which carries the
+        // window's test from one network step to the next, must end where a hundred single
+        // steps end, which test their state afresh.
+        let cfg = BsnConfig::<2>::diagonal();
+        let mut carried = Bsn::<Fixed, 2>::new(&cfg, 7);
+        carried.input_syn[0].x = Fixed::from_f64(5000.0);
+        let mut fresh = carried.clone();
+        assert!(carried.activations_in_window());
+        let drives = [Fixed::from_f64(1.0), Fixed::from_f64(0.8)];
+        carried.robot_step(&drives, &mut ());
+        let mut saturated = 0;
+        for _ in 0..cfg.steps_per_robot_step {
+            saturated += u32::from(fresh.wta_current(0) == Fixed::MAX);
+            fresh.step(&drives, &mut ());
+        }
+        assert!(saturated > 10, "{saturated} saturated steps");
+        assert!(!carried.activations_in_window());
+        assert_eq!(carried, fresh);
     }
 
     #[test]
