@@ -7,17 +7,19 @@ pub struct Digest(u64);
 
 const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const PRIME: u64 = 0x0000_0100_0000_01b3;
-/// `PRIME^k` (mod 2⁶⁴) for k = 0 to 8: FNV-1a over k zero bytes is one multiplication by
-/// `PRIME^k`, since a zero byte's XOR changes nothing.
-const PRIME_POW: [u64; 9] = {
-    let mut p = [1u64; 9];
-    let mut k = 1;
-    while k < 9 {
-        p[k] = p[k - 1].wrapping_mul(PRIME);
-        k += 1;
-    }
-    p
-};
+/// `PRIME⁴` (mod 2⁶⁴): FNV-1a over four zero bytes is one multiplication by it, since a zero
+/// byte's XOR changes nothing.
+const PRIME_4: u64 = PRIME
+    .wrapping_mul(PRIME)
+    .wrapping_mul(PRIME)
+    .wrapping_mul(PRIME);
+
+/// FNV-1a over the four little-endian bytes of `w`.
+#[inline(always)]
+fn four_bytes(h: u64, w: u32) -> u64 {
+    let byte = |h: u64, b: u32| (h ^ u64::from(b & 0xff)).wrapping_mul(PRIME);
+    byte(byte(byte(byte(h, w), w >> 8), w >> 16), w >> 24)
+}
 
 impl Default for Digest {
     fn default() -> Self {
@@ -31,23 +33,18 @@ impl Digest {
         Self::default()
     }
 
-    /// Mixes in one word.
-    #[inline]
+    /// Mixes in one word: its eight bytes, lowest first.
     pub fn word(&mut self, w: u64) {
-        // The little-endian bytes of `w`, lowest first, by shifting (`to_le_bytes` would be
-        // the same bytes through an array iterator, a call per byte on a Cortex-M at
-        // `opt-level = "z"`).
-        // Most words are small: 32-bit fixed-point values, counts, zeros. Their zero high
-        // bytes are one multiplication by a power of PRIME, the same digest for less work
-        // (a zero word is one multiplication instead of eight).
-        let bytes = (71 - w.leading_zeros() as usize) / 8;
-        // The state in a local: through `self`, a Cortex-M3 stored it back after every byte.
-        let (mut h, mut rest) = (self.0, w);
-        for _ in 0..bytes {
-            h = (h ^ (rest & 0xff)).wrapping_mul(PRIME);
-            rest >>= 8;
-        }
-        self.0 = h.wrapping_mul(PRIME_POW[8 - bytes]);
+        // Four bytes at a time, without a loop (at `opt-level = "z"` a Cortex-M3 loops over
+        // them otherwise: 11 instructions a byte against 5). Most words have four zero high
+        // bytes (fixed-point values, counts): those are one multiplication by `PRIME⁴`.
+        let (low, high) = (w as u32, (w >> 32) as u32);
+        let h = four_bytes(self.0, low);
+        self.0 = if high == 0 {
+            h.wrapping_mul(PRIME_4)
+        } else {
+            four_bytes(h, high)
+        };
     }
 
     /// The digest value.
@@ -88,7 +85,7 @@ mod tests {
     }
 
     #[test]
-    fn the_short_way_for_small_words_is_fnv_1a() {
+    fn words_are_fnv_1a_over_their_bytes() {
         let (mut fast, mut plain) = (Digest::new(), OFFSET);
         let mut x = 0x9e37_79b9_7f4a_7c15u64;
         for k in 0..10_000u64 {
@@ -108,6 +105,12 @@ mod tests {
             fast.word(w);
             by_bytes(&mut plain, w);
             assert_eq!(fast.value(), plain, "word {k}: {w:#x}");
+        }
+        // The words of an empty slot and the edges of the high half.
+        for w in [u64::MAX, 0, 1 << 32, (1 << 32) - 1, 0xff << 56] {
+            fast.word(w);
+            by_bytes(&mut plain, w);
+            assert_eq!(fast.value(), plain, "{w:#x}");
         }
     }
 }
