@@ -68,6 +68,41 @@ impl DecoderStats {
     }
 }
 
+/// postcard's input: the payload, read from the front. Its own rather than postcard's `Slice`
+/// so that taking a byte is inlined into the varint loops (on the Cortex-M3 each byte of a
+/// `Sensors` frame had been a call).
+struct Payload<'de> {
+    bytes: &'de [u8],
+}
+
+impl<'de> postcard::de_flavors::Flavor<'de> for Payload<'de> {
+    type Remainder = &'de [u8];
+    type Source = &'de [u8];
+
+    #[inline(always)]
+    fn pop(&mut self) -> postcard::Result<u8> {
+        let (&first, rest) = self
+            .bytes
+            .split_first()
+            .ok_or(postcard::Error::DeserializeUnexpectedEnd)?;
+        self.bytes = rest;
+        Ok(first)
+    }
+
+    fn try_take_n(&mut self, ct: usize) -> postcard::Result<&'de [u8]> {
+        if ct > self.bytes.len() {
+            return Err(postcard::Error::DeserializeUnexpectedEnd);
+        }
+        let (taken, rest) = self.bytes.split_at(ct);
+        self.bytes = rest;
+        Ok(taken)
+    }
+
+    fn finalize(self) -> postcard::Result<&'de [u8]> {
+        Ok(self.bytes)
+    }
+}
+
 /// A decoder sized for every message of this protocol.
 pub type FrameDecoder = Decoder<MAX_FRAME>;
 
@@ -166,8 +201,9 @@ impl<const N: usize> Decoder<N> {
         let result = match self.step(byte)? {
             Ok(n) => {
                 let payload = self.buf.get(..n).unwrap_or(&[]);
-                match postcard::take_from_bytes::<M>(payload) {
-                    Ok((msg, [])) => Ok(msg),
+                let mut de = postcard::Deserializer::from_flavor(Payload { bytes: payload });
+                match (M::deserialize(&mut de), de.finalize()) {
+                    (Ok(msg), Ok([])) => Ok(msg),
                     _ => Err(FrameError::BadPayload),
                 }
             }
