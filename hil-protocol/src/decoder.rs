@@ -71,11 +71,11 @@ impl DecoderStats {
 /// postcard's input: the payload, read from the front. Its own rather than postcard's `Slice`
 /// so that taking a byte is inlined into the varint loops (on the Cortex-M3 each byte of a
 /// `Sensors` frame had been a call).
-struct Payload<'de> {
+struct Input<'de> {
     bytes: &'de [u8],
 }
 
-impl<'de> postcard::de_flavors::Flavor<'de> for Payload<'de> {
+impl<'de> postcard::de_flavors::Flavor<'de> for Input<'de> {
     type Remainder = &'de [u8];
     type Source = &'de [u8];
 
@@ -201,7 +201,7 @@ impl<const N: usize> Decoder<N> {
         let result = match self.step(byte)? {
             Ok(n) => {
                 let payload = self.buf.get(..n).unwrap_or(&[]);
-                let mut de = postcard::Deserializer::from_flavor(Payload { bytes: payload });
+                let mut de = postcard::Deserializer::from_flavor(Input { bytes: payload });
                 match (M::deserialize(&mut de), de.finalize()) {
                     (Ok(msg), Ok([])) => Ok(msg),
                     _ => Err(FrameError::BadPayload),

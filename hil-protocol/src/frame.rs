@@ -157,7 +157,7 @@ impl core::fmt::Display for EncodeError {
 /// shorter than the frame ([`MAX_FRAME`] bytes always suffice).
 ///
 /// Three passes over the bytes, each a tight loop: postcard into `buf[1..]`, the CRC over
-/// the payload in one call, then COBS in place ([`cobs_in_place`]). The bytes are those of
+/// the payload in one call, then COBS in place (`cobs_in_place`). The bytes are those of
 /// postcard's own `CrcModifier<Cobs<Slice>>` flavor (`tests/roundtrip.rs`, `tests/golden.rs`),
 /// which feeds the CRC and the COBS encoder one byte per call: on the Cortex-M3 that took
 /// about 105 instructions per byte of a `Command` frame (docs/decisions/0010).
@@ -180,8 +180,9 @@ pub fn encode<'a, M: Serialize + ?Sized>(
     cobs_in_place(buf, used + CRC_LEN).ok_or(EncodeError::BufferTooSmall)
 }
 
-/// postcard's output into a slice. Its own rather than postcard's `Slice`, whose inlined
-/// copies (a `memcpy` call for every varint) made the Cortex-M3 image 1.2 KiB larger.
+/// postcard's output into a slice. Its own rather than postcard's `Slice`, which copies each
+/// varint with a call of `memcpy`: with it the Cortex-M3 took some 950 instructions more to
+/// encode a robot step's `Command` (docs/decisions/0010).
 struct Payload<'a> {
     buf: &'a mut [u8],
     /// Bytes written.
