@@ -70,7 +70,7 @@ pub use io::{
     Behavior, Detection, Level, MotorCommand, Odometry, Reason, SensorFrame, VisualFeatures,
 };
 pub use mb::{LtpGate, MbConfig, MbInput, MbNeuron, MbOutput, MushroomBody, Reaction};
-pub use neuron::{Izhikevich, NeuronConfig, NeuronParams};
+pub use neuron::{Izhikevich, NeuronConfig, NeuronParams, Rest};
 pub use observer::{Observer, Phase};
 pub use pb::{PbConfig, ProtocerebralBridge};
 pub use scalar::{Fixed, Scalar};

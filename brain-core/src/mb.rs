@@ -19,7 +19,7 @@
 //! levels held, and reads out the pre-motor spike counts: the larger count, if it reaches
 //! `min_spikes`, proposes escape or approach; a tie proposes nothing.
 
-use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams};
+use crate::neuron::{Izhikevich, NeuronConfig, NeuronDerived, NeuronParams, Rest};
 use crate::observer::Observer;
 use crate::scalar::{Coef, Scalar, way, whole};
 use crate::stdp::{PlasticSynapses, StdpConfig, StdpDerived, StdpParams, TracesAtRest};
@@ -173,9 +173,9 @@ impl Default for LtpGate {
 /// one robot step: most of the network is silent most of the time.
 #[derive(Clone, Copy, Debug)]
 struct AtRest<const O: usize> {
-    odor: [Option<u64>; O],
+    odor: [Rest; O],
     /// Punishment, reward, Escape, Approach.
-    others: [Option<u64>; 4],
+    others: [Rest; 4],
     odor_syn: [bool; O],
     /// The synapses of punishment, reward, Escape, Approach.
     others_syn: [bool; 4],
@@ -191,8 +191,8 @@ struct AtRest<const O: usize> {
 impl<const O: usize> Default for AtRest<O> {
     fn default() -> Self {
         AtRest {
-            odor: [None; O],
-            others: [None; 4],
+            odor: [Rest::UNKNOWN; O],
+            others: [Rest::UNKNOWN; 4],
             odor_syn: [false; O],
             others_syn: [false; 4],
             quiet: false,
@@ -516,7 +516,7 @@ impl<S: Scalar, const O: usize> MushroomBody<S, O> {
         // a spike), a synapse's likewise.
         rest.quiet = S::NEURONS_REST
             && still
-            && rest.odor.iter().chain(&rest.others).all(Option::is_some)
+            && rest.odor.iter().chain(&rest.others).all(|r| r.is_known())
             && rest.odor_syn.iter().chain(&rest.others_syn).all(|&r| r);
         self.network_steps = self.network_steps.wrapping_add(1);
     }

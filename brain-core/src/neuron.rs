@@ -259,6 +259,32 @@ pub struct Izhikevich<S> {
     pub u: S,
 }
 
+/// What [`Izhikevich::step_unless_at_rest`] knows of a neuron's rest: the bits of the input
+/// under which its last step left it unchanged, or nothing.
+///
+/// Nothing is `u64::MAX`, which is no input's bits in an arithmetic that looks for rests
+/// ([`Scalar::NEURONS_REST`]: fixed point and `f32`, whose values are 32-bit words, zero
+/// extended): a word, not an `Option`, so that the test is one comparison (on a Cortex-M3
+/// the MB's robot step 1,000 instructions cheaper).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rest(u64);
+
+impl Rest {
+    /// No rest known.
+    pub const UNKNOWN: Rest = Rest(u64::MAX);
+
+    /// Whether a rest is known.
+    pub fn is_known(self) -> bool {
+        self != Self::UNKNOWN
+    }
+}
+
+impl Default for Rest {
+    fn default() -> Self {
+        Self::UNKNOWN
+    }
+}
+
 impl<S: Scalar> Izhikevich<S> {
     /// A neuron at rest: `v = v0`, `u = b · v0`.
     pub fn new(p: &NeuronParams<S>) -> Self {
@@ -283,30 +309,29 @@ impl<S: Scalar> Izhikevich<S> {
         spiked
     }
 
-    /// [`step`](Self::step), skipped where its result is known: `rest` is `Some(i)` when the
-    /// neuron was seen at a fixed point under input `i` (a step that left `v` and `u`
+    /// [`step`](Self::step), skipped where its result is known: `rest` holds the input `i`
+    /// under which the neuron was seen at a fixed point (a step that left `v` and `u`
     /// unchanged, bit for bit, without a spike). The step is a function of `v`, `u`, the input
     /// and `p` alone, so under the same input (and the same `p`) it would leave them unchanged
     /// again. A silent neuron with a steady input costs a comparison instead of an Euler step.
-    /// `rest` must start as `None` and go with this neuron and `p` only.
+    /// `rest` must start as [`Rest::UNKNOWN`] and go with this neuron and `p` only.
     #[inline]
-    pub fn step_unless_at_rest(
-        &mut self,
-        p: &NeuronParams<S>,
-        i: S,
-        rest: &mut Option<u64>,
-    ) -> bool {
+    pub fn step_unless_at_rest(&mut self, p: &NeuronParams<S>, i: S, rest: &mut Rest) -> bool {
         if !S::NEURONS_REST {
             return self.step(p, i);
         }
         let input = i.to_bits_u64();
-        if *rest == Some(input) {
+        if rest.0 == input {
             return false;
         }
         let (v, u) = (self.v.to_bits_u64(), self.u.to_bits_u64());
         let spiked = self.step(p, i);
         let unchanged = self.v.to_bits_u64() == v && self.u.to_bits_u64() == u;
-        *rest = (!spiked && unchanged).then_some(input);
+        *rest = if !spiked && unchanged {
+            Rest(input)
+        } else {
+            Rest::UNKNOWN
+        };
         spiked
     }
 
@@ -541,7 +566,7 @@ mod tests {
     fn skipping_matches_stepping<S: Scalar>() -> usize {
         let p = NeuronParams::<S>::new(&NeuronConfig::CLASS_1);
         let (mut plain, mut memo) = (Izhikevich::new(&p), Izhikevich::new(&p));
-        let mut rest = None;
+        let mut rest = Rest::UNKNOWN;
         let mut skipped = 0;
         for (level, steps) in [
             (0.0, 4000),
@@ -552,7 +577,7 @@ mod tests {
         ] {
             let i = S::from_f64(level);
             for _ in 0..steps {
-                skipped += usize::from(rest == Some(i.to_bits_u64()));
+                skipped += usize::from(rest == Rest(i.to_bits_u64()));
                 let a = plain.step(&p, i);
                 let b = memo.step_unless_at_rest(&p, i, &mut rest);
                 assert_eq!(a, b);
@@ -561,6 +586,26 @@ mod tests {
             }
         }
         skipped
+    }
+
+    #[test]
+    fn no_input_of_a_resting_arithmetic_is_an_unknown_rest() {
+        // `Rest::UNKNOWN` is u64::MAX: the arithmetics that look for rests have 32-bit words.
+        const { assert!(Fixed::NEURONS_REST && f32::NEURONS_REST && !f64::NEURONS_REST) };
+        for x in [Fixed::MIN, Fixed::MAX, Fixed::from_bits(-1), Fixed::ZERO] {
+            assert!(x.to_bits_u64() <= u64::from(u32::MAX));
+        }
+        for x in [
+            f32::NAN,
+            -f32::NAN,
+            f32::NEG_INFINITY,
+            -0.0,
+            f32::MIN,
+            f32::from_bits(u32::MAX),
+        ] {
+            assert!(x.to_bits_u64() <= u64::from(u32::MAX));
+        }
+        assert!(!Rest::default().is_known());
     }
 
     #[test]
