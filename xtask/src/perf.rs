@@ -320,7 +320,7 @@ fn machine() -> String {
 }
 
 /// The budget of `cargo xtask test`: mean instructions per robot step of the fixed-point
-/// rescue brain on the Cortex-M3, about 5 % above what it measures now (171,896), so a change
+/// rescue brain on the Cortex-M3, about 5 % above what it measures now (170,815), so a change
 /// that makes the step slower fails CI as one that makes the image larger does
 /// (docs/decisions/0010). Not the goal (`STEP_GOAL`), which it misses by 3.4×.
 pub const STEP_BUDGET: f64 = 180_000.0;
