@@ -245,14 +245,12 @@ impl<S: Scalar, const N: usize> Bsn<S, N> {
             Coef::<S>::new(cfg.g_drive),
             Coef::<S>::new(derived.noise_scale),
         );
-        // The integer by the integer way: `1 · W` in 16.16 is W's bits shifted by 16.
-        let whole_number = |c: Coef<S>| c.times_by_way::<{ way::INTEGER }>(S::ONE).to_q16() >> 16;
         let (mut w_in, mut w_wta) = ([[0; N]; N], [[0; N]; N]);
         if integer_weights {
             for j in 0..N {
                 for i in 0..N {
-                    w_in[j][i] = whole_number(w[i][j]);
-                    w_wta[j][i] = whole_number(y[i][j]);
+                    w_in[j][i] = w[i][j].whole_value();
+                    w_wta[j][i] = y[i][j].whole_value();
                 }
             }
         }

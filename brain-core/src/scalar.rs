@@ -244,10 +244,13 @@ impl<S: Scalar> Coef<S> {
     /// in an arithmetic with one way.
     pub(crate) fn is_integer_within(self, bound: i32) -> bool {
         // Its value by the integer way, which the first test makes its own.
-        self.way() == way::INTEGER
-            && self
-                .times_by_way::<{ way::INTEGER }>(S::ONE)
-                .within(whole(bound))
+        self.way() == way::INTEGER && (-bound..bound).contains(&self.whole_value())
+    }
+
+    /// The parameter by the integer way as a whole number (`1 · self`, its integer part): its
+    /// value, where [`is_integer_within`](Self::is_integer_within) holds.
+    pub(crate) fn whole_value(self) -> i32 {
+        self.times_by_way::<{ way::INTEGER }>(S::ONE).to_q16() >> 16
     }
 
     /// The parameter as a plain number of the arithmetic (rounded to nearest).
