@@ -17,8 +17,6 @@
 //! frame again, and a frame duplicated on the line costs one spare answer, never a second
 //! robot step (the host drops answers whose telemetry `seq` is not the one it asked for).
 
-#[cfg(feature = "cycles")]
-use brain_core::Observer;
 use brain_core::io::MAX_DETECTIONS;
 use brain_core::{Brain, BrainConfig, PreparedConfig, SensorFrame, StepOutput, TargetReport};
 use heapless::Vec;
