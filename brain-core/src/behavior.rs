@@ -25,6 +25,12 @@ use crate::trig;
 /// Binary angle of 1°, rounded (65536 / 360).
 pub const DEGREE: i32 = 182;
 
+/// The nearest binary angle to `deg` whole degrees (`deg` < 360), the value a scenario file's
+/// `deg` gives: `degrees(125)` is 22,756, where `125 * DEGREE` is 22,750.
+pub const fn degrees(deg: u16) -> u16 {
+    ((deg as u32 * 65536 + 180) / 360) as u16
+}
+
 /// Directions of the P3-AT sonars (ARIA's `p3at.p`), degrees, index = transducer.
 pub const SONAR_DIRECTION_DEG: [i16; SONARS] = [
     90, 50, 30, 10, -10, -30, -50, -90, -90, -130, -150, -170, 170, 150, 130, 90,
@@ -41,7 +47,9 @@ pub enum BehaviorKind {
     Rest,
 }
 
-/// Exploration parameters.
+/// Exploration parameters. The defaults were chosen over 1000-seed batches of every scenario
+/// (docs/decisions/0011): longer runs mix the arena (rescue's targets), wider turns meet each
+/// object from more directions (the learning outcomes).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(
     feature = "serde",
@@ -49,13 +57,13 @@ pub enum BehaviorKind {
     serde(deny_unknown_fields)
 )]
 pub struct ExploreConfig {
-    /// Length of the first run, mm [R: 1000].
+    /// Length of the first run, mm [R: 3000].
     pub first_run_mm: u16,
-    /// Growth of the run length per run, mm [R: 500].
+    /// Growth of the run length per run, mm [R: 3000].
     pub run_increment_mm: u16,
-    /// Longest run, mm [R: 6000].
+    /// Longest run, mm [R: 16000].
     pub run_max_mm: u16,
-    /// Largest turn between two runs, binary angle [R: 120°]; `turn_max_deg` in files.
+    /// Largest turn between two runs, binary angle [R: 125°]; `turn_max_deg` in files.
     #[cfg_attr(
         feature = "serde",
         serde(rename = "turn_max_deg", with = "crate::config_serde::degrees")
@@ -66,10 +74,10 @@ pub struct ExploreConfig {
 impl ExploreConfig {
     /// The defaults: the values in the fields' documentation.
     pub const DEFAULT: ExploreConfig = ExploreConfig {
-        first_run_mm: 1000,
-        run_increment_mm: 500,
-        run_max_mm: 6000,
-        turn_max: (120 * DEGREE) as u16,
+        first_run_mm: 3000,
+        run_increment_mm: 3000,
+        run_max_mm: 16000,
+        turn_max: degrees(125),
     };
 }
 

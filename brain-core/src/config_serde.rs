@@ -149,4 +149,16 @@ mod tests {
             assert_eq!(from_degrees(f64::from(a) * 360.0 / 65536.0), Some(a));
         }
     }
+
+    #[test]
+    fn whole_degrees_in_code_are_the_files_degrees() {
+        // A default written `degrees(d)` is what a file's `d` reads as, bit for bit.
+        for d in 0..360u16 {
+            assert_eq!(
+                Some(crate::behavior::degrees(d)),
+                from_degrees(f64::from(d)),
+                "{d}°"
+            );
+        }
+    }
 }

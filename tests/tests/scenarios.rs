@@ -1,10 +1,10 @@
 //! Every scenario of the paper, run in-process (software in the loop) for a handful of seeds,
 //! with its outcomes asserted; and the determinism of whole episodes.
 //!
-//! Outcomes whose measured success rate over 100 seeds reaches the 95 % target are asserted on
-//! every seed run here. The ones that fall short (see the README's batch table) are asserted
-//! as a floor on the number of successes among these seeds, so that a regression shows, while
-//! the shortfall stays visible in the batch table instead of being hidden.
+//! Outcomes that hold on every seed run here are asserted on every one. The others (below
+//! 100 % in the README's batch table, and failing on one of these seeds) are asserted as a
+//! floor on the number of successes among these seeds, so that a regression shows, while the
+//! rate stays visible in the batch table instead of being hidden.
 
 use flybrain_tests::scenario;
 use host_sim::sim::{Arith, RunOptions, run};
@@ -76,6 +76,7 @@ fn eb_homing_goes_home_on_a_low_battery() {
 #[test]
 fn fb_color_green_is_avoided_wideness_stays_low() {
     let h = outcomes("fb-color");
+    // 96.0 % over 1000 seeds; seed 6 is one of the misses.
     at_least(&h, "green_avoided", 5);
     all(&h, "wideness_pv_low");
 }
@@ -83,14 +84,14 @@ fn fb_color_green_is_avoided_wideness_stays_low() {
 #[test]
 fn fb_shape_upright_is_avoided_colour_stays_low() {
     let h = outcomes("fb-shape");
-    at_least(&h, "upright_avoided", 5);
+    all(&h, "upright_avoided");
     all(&h, "colour_pv_low");
 }
 
 #[test]
 fn mb_odor1_is_learned() {
     let h = outcomes("mb");
-    at_least(&h, "odor1_escape_learned", 5);
+    all(&h, "odor1_escape_learned");
     // Measured below its target (README): Odor2 becomes a clean escape trigger after runs of
     // punished encounters with C in most episodes.
     assert!(h.contains_key("odor2_no_escape"));
@@ -99,11 +100,11 @@ fn mb_odor1_is_learned() {
 #[test]
 fn rescue_learns_odor1_finds_targets_and_goes_home() {
     let h = outcomes("rescue");
-    at_least(&h, "odor1_escape_learned", 5);
-    at_least(&h, "home_reached", 5);
-    // Below its target (README): both targets found in about three episodes of four.
-    at_least(&h, "targets_found", 2);
-    at_least(&h, "targets_reported_within_1m", 2);
+    all(&h, "odor1_escape_learned");
+    all(&h, "home_reached");
+    // Both targets found and reported in 83.5 % of 1000 seeds (target 80 %), on all six here.
+    at_least(&h, "targets_found", 5);
+    at_least(&h, "targets_reported_within_1m", 5);
 }
 
 /// The motors stop when the charge is 0. Without the reserve the eb-homing robot sets out

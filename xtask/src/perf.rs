@@ -320,10 +320,12 @@ fn machine() -> String {
 }
 
 /// The budget of `cargo xtask test`: mean instructions per robot step of the fixed-point
-/// rescue brain on the Cortex-M3, about 5 % above what it measures now (170,815), so a change
-/// that makes the step slower fails CI as one that makes the image larger does
-/// (docs/decisions/0010). Not the goal (`STEP_GOAL`), which it misses by 3.4×.
-pub const STEP_BUDGET: f64 = 180_000.0;
+/// rescue brain on the Cortex-M3, about 5 % above what it measures now (185,178 on the
+/// rescue episode since the exploration's longer runs, whose robot meets the odors more
+/// often: the same image took 170,814 on the earlier episode), so a change that makes the
+/// step slower fails CI as one that makes the image larger does (docs/decisions/0010). Not
+/// the goal (`STEP_GOAL`), which it misses by 3.7×.
+pub const STEP_BUDGET: f64 = 195_000.0;
 
 /// Measures the Cortex-M3 fixed-point image alone and prints its per-part table; fails if
 /// the firmware's state differs from the in-process brain's at any robot step, or, with
