@@ -9,6 +9,11 @@
 //! - **Closed loop.** The episode run in each arithmetic on its own (as `host-sim run
 //!   --arith`): whether each of the scenario's outcomes comes out the same.
 //!
+//! Three yardsticks are measured the same way, in lockstep ([`Comparison`]): `f32` against
+//! `f64` (a float port), and `f64` at a 16× finer step (the equations, nearly) against `f64`
+//! and against fixed point at the model's step, the fine-step brain driving the robot in
+//! both, so that the last two say whether the fixed side or the step size is at fault.
+//!
 //! Spike matching: per neuron, the two spike trains are matched greedily in time order, a
 //! fixed-point spike pairing with an `f64` spike at most one network step away; the matched
 //! fraction is `matched / max(spikes_fixed, spikes_f64)` (an extra spike on either side counts
@@ -150,9 +155,9 @@ pub struct SeedAccuracy {
     pub outcomes_agree: BTreeMap<String, bool>,
 }
 
-/// `Brain<S>` built from `cfg` against `Brain<f64>` built from `reference_cfg`, in lockstep on
+/// `Brain<S>` built from `cfg` against `Brain<R>` built from `reference_cfg`, in lockstep on
 /// the frames of the world `Brain<S>` drives.
-fn lockstep<S: Scalar, const N: usize>(
+fn lockstep<S: Scalar, R: Scalar, const N: usize>(
     s: &Scenario,
     seed: u64,
     cfg: &BrainConfig<N>,
@@ -160,7 +165,7 @@ fn lockstep<S: Scalar, const N: usize>(
 ) -> SeedAccuracy {
     let mut world = World::new(s, seed);
     let mut fixed = Brain::<S, N>::new(cfg, seed);
-    let mut reference = Brain::<f64, N>::new(reference_cfg, seed);
+    let mut reference = Brain::<R, N>::new(reference_cfg, seed);
     let (mut log_fixed, mut log_ref) = (SpikeLog::default(), SpikeLog::default());
     let mut acc = SeedAccuracy {
         scenario: s.experiment.name().into(),
@@ -217,8 +222,8 @@ fn lockstep<S: Scalar, const N: usize>(
 /// float port would give (no closed-loop outcomes: `host-sim run` has no `f32`).
 pub fn compare_f32(s: &Scenario, seed: u64) -> SeedAccuracy {
     match s.experiment {
-        Experiment::Bsn => lockstep::<f32, 4>(s, seed, &bsn_config(s), &bsn_config(s)),
-        _ => lockstep::<f32, 2>(s, seed, &brain_config_2(s), &brain_config_2(s)),
+        Experiment::Bsn => lockstep::<f32, f64, 4>(s, seed, &bsn_config(s), &bsn_config(s)),
+        _ => lockstep::<f32, f64, 2>(s, seed, &brain_config_2(s), &brain_config_2(s)),
     }
 }
 
@@ -237,16 +242,28 @@ fn fine<const N: usize>(mut cfg: BrainConfig<N>) -> BrainConfig<N> {
 /// between the arithmetics is the arithmetic's fault.
 pub fn compare_fine_step(s: &Scenario, seed: u64) -> SeedAccuracy {
     match s.experiment {
-        Experiment::Bsn => lockstep::<f64, 4>(s, seed, &fine(bsn_config(s)), &bsn_config(s)),
-        _ => lockstep::<f64, 2>(s, seed, &fine(brain_config_2(s)), &brain_config_2(s)),
+        Experiment::Bsn => lockstep::<f64, f64, 4>(s, seed, &fine(bsn_config(s)), &bsn_config(s)),
+        _ => lockstep::<f64, f64, 2>(s, seed, &fine(brain_config_2(s)), &brain_config_2(s)),
+    }
+}
+
+/// Compares fixed point at the model's `h` with `f64` at `h / FINE_SUBSTEPS`, the fine-step
+/// brain driving the robot as in [`compare_fine_step`], so that the two yardsticks share
+/// their episodes: beside [`compare_fine_step`] (`f64` at `h` against the same reference), it
+/// says whether fixed point is farther from the equations than `f64` is, i.e. whether a
+/// disagreement between the arithmetics is the fixed side's fault or the step size's.
+pub fn compare_fine_step_fixed(s: &Scenario, seed: u64) -> SeedAccuracy {
+    match s.experiment {
+        Experiment::Bsn => lockstep::<f64, Fixed, 4>(s, seed, &fine(bsn_config(s)), &bsn_config(s)),
+        _ => lockstep::<f64, Fixed, 2>(s, seed, &fine(brain_config_2(s)), &brain_config_2(s)),
     }
 }
 
 /// Compares the two arithmetics on one scenario and seed.
 pub fn compare(s: &Scenario, seed: u64) -> SeedAccuracy {
     let mut acc = match s.experiment {
-        Experiment::Bsn => lockstep::<Fixed, 4>(s, seed, &bsn_config(s), &bsn_config(s)),
-        _ => lockstep::<Fixed, 2>(s, seed, &brain_config_2(s), &brain_config_2(s)),
+        Experiment::Bsn => lockstep::<Fixed, f64, 4>(s, seed, &bsn_config(s), &bsn_config(s)),
+        _ => lockstep::<Fixed, f64, 2>(s, seed, &brain_config_2(s), &brain_config_2(s)),
     };
     let opts = |arith| RunOptions {
         seed,
@@ -343,14 +360,17 @@ pub enum Comparison {
     F32VsF64,
     /// The reference at a 16× finer step against the reference ([`compare_fine_step`]).
     FineStepVsF64,
+    /// The reference at a 16× finer step against the product ([`compare_fine_step_fixed`]).
+    FineStepVsFixed,
 }
 
 impl Comparison {
     /// Every comparison, in report order.
-    pub const ALL: [Comparison; 3] = [
+    pub const ALL: [Comparison; 4] = [
         Comparison::FixedVsF64,
         Comparison::F32VsF64,
         Comparison::FineStepVsF64,
+        Comparison::FineStepVsFixed,
     ];
 
     /// A heading for it.
@@ -361,6 +381,10 @@ impl Comparison {
             Comparison::FineStepVsF64 => {
                 "f64 at h/16 vs f64 at h (the model's own step size against the equations)"
             }
+            Comparison::FineStepVsFixed => {
+                "f64 at h/16 vs fixed point at h (the product against the equations: beside the \
+                 table above, whether fixed point is farther from them than f64)"
+            }
         }
     }
 
@@ -369,6 +393,7 @@ impl Comparison {
             Comparison::FixedVsF64 => compare(s, seed),
             Comparison::F32VsF64 => compare_f32(s, seed),
             Comparison::FineStepVsF64 => compare_fine_step(s, seed),
+            Comparison::FineStepVsFixed => compare_fine_step_fixed(s, seed),
         }
     }
 }
@@ -572,5 +597,20 @@ mod tests {
         );
         // Path integration does not drift apart.
         assert!(fixed.max_eb_diff_mm < 1.0, "{fixed:?}");
+        // Against the equations (f64 at h/16, in the same episode), fixed point at h is as
+        // far as f64 at h is: the step size, not the arithmetic, sets how well the spikes
+        // follow the model (seed 1: 31.7 % and 32.6 % of MB spikes within a step, the same
+        // behavior in 86.9 % and 86.7 % of robot steps).
+        let fine_fixed = aggregate(&[compare_fine_step_fixed(&s, 1)]);
+        assert_eq!(fine_fixed.robot_steps, fine.robot_steps);
+        assert!(
+            (fine_fixed.mb_matched - fine.mb_matched).abs() < 0.05,
+            "{fine_fixed:?} {fine:?}"
+        );
+        assert!(
+            (fine_fixed.same_behavior - fine.same_behavior).abs() < 0.02,
+            "{fine_fixed:?} {fine:?}"
+        );
+        assert!(fixed.mb_matched > fine_fixed.mb_matched + 0.3);
     }
 }

@@ -140,7 +140,8 @@ enum Command {
     },
     /// Compare fixed point with f64 on every scenario: spikes within ±1 network step, plastic
     /// weights, EB estimate, behavior (lockstep on the same sensor frames) and outcomes
-    /// (each arithmetic's own episode).
+    /// (each arithmetic's own episode); beside it f32 vs f64, and f64 at h/16 (the
+    /// equations) vs f64 and vs fixed point at h.
     Accuracy {
         /// Seeds, inclusive: A..B (at most 1000000).
         #[arg(long, value_parser = parse_seeds, default_value = "1..20")]
