@@ -457,8 +457,104 @@ pub fn table(rows: &[ScenarioAccuracy]) -> String {
     t
 }
 
+/// The goal for spikes matched within ±1 network step, per network and scenario.
+pub const SPIKE_GOAL: f64 = 0.99;
+/// The goal for robot steps with the same behavior, per scenario.
+pub const BEHAVIOR_GOAL: f64 = 0.99;
+/// The goal for the EB estimates' difference, in mm…
+pub const EB_GOAL_MM: f64 = 1.0;
+/// …after this many robot steps.
+pub const EB_GOAL_ROBOT_STEPS: u32 = 1000;
+
+/// The heading of [`goals`]' list.
+pub const GOALS_TITLE: &str = "Goals, fixed point vs f64";
+
+/// Where each scenario stands against the accuracy goals, from the rows of fixed point vs
+/// `f64` (`rows`, and its `seeds` for the episodes' lengths): one Markdown line per goal,
+/// naming the scenarios that meet it and those that miss it with their figure. A network a
+/// scenario never drives (no spikes in either arithmetic) is neither.
+pub fn goals(rows: &[ScenarioAccuracy], seeds: &[SeedAccuracy]) -> String {
+    let pct = |x: f64| format!("{:.1} %", 100.0 * x);
+    let verdict = |what: String, cells: Vec<(&str, f64)>, goal: f64| {
+        let (met, missed): (Vec<_>, Vec<_>) = cells.into_iter().partition(|&(_, x)| x >= goal);
+        let met: Vec<_> = met.iter().map(|(n, _)| *n).collect();
+        let missed: Vec<_> = missed
+            .iter()
+            .map(|(n, x)| format!("{n} {}", pct(*x)))
+            .collect();
+        let list = |v: &[String]| {
+            if v.is_empty() {
+                "none".to_string()
+            } else {
+                v.join(", ")
+            }
+        };
+        format!(
+            "- {what}: met in {}; not met in {}.\n",
+            list(&met.iter().map(|n| n.to_string()).collect::<Vec<_>>()),
+            list(&missed)
+        )
+    };
+    let spiking = |spikes: fn(&ScenarioAccuracy) -> (SpikeMatch, f64)| {
+        rows.iter()
+            .filter(|r| spikes(r).0.fixed.max(spikes(r).0.f64) > 0)
+            .map(|r| (r.scenario.as_str(), spikes(r).1))
+            .collect::<Vec<_>>()
+    };
+    let mut out = String::new();
+    out += &verdict(
+        format!(
+            "MB spikes matched within ±1 network step ≥ {}",
+            pct(SPIKE_GOAL)
+        ),
+        spiking(|r| (r.mb_spikes, r.mb_matched)),
+        SPIKE_GOAL,
+    );
+    out += &verdict(
+        format!(
+            "BSN spikes matched within ±1 network step ≥ {}",
+            pct(SPIKE_GOAL)
+        ),
+        spiking(|r| (r.bsn_spikes, r.bsn_matched)),
+        SPIKE_GOAL,
+    );
+    out += &verdict(
+        format!(
+            "the same behavior in ≥ {} of robot steps",
+            pct(BEHAVIOR_GOAL)
+        ),
+        rows.iter()
+            .map(|r| (r.scenario.as_str(), r.same_behavior))
+            .collect(),
+        BEHAVIOR_GOAL,
+    );
+    let eb = rows.iter().map(|r| r.max_eb_diff_mm).fold(0.0, f64::max);
+    let longest = seeds.iter().map(|r| r.robot_steps).max().unwrap_or(0);
+    let verdict = if longest < EB_GOAL_ROBOT_STEPS {
+        format!(
+            "not measured: the longest episode compared is {longest} robot steps \
+             (`--robot-steps {EB_GOAL_ROBOT_STEPS}` measures it)"
+        )
+    } else if eb < EB_GOAL_MM {
+        format!("met, over episodes of up to {longest} robot steps")
+    } else {
+        format!("not met, over episodes of up to {longest} robot steps")
+    };
+    let last = rows
+        .iter()
+        .map(|r| r.max_final_eb_diff_mm)
+        .fold(0.0, f64::max);
+    out += &format!(
+        "- EB estimates within {EB_GOAL_MM} mm after {EB_GOAL_ROBOT_STEPS} robot steps: \
+         {verdict}; the largest difference is {eb:.4} mm at any robot step, {last:.4} mm at \
+         an episode's last.\n"
+    );
+    out
+}
+
 /// Writes `accuracy.csv` (a row per scenario and seed, fixed point vs f64), `accuracy.json`
-/// (per comparison, per scenario) and `accuracy.md` (a table per comparison) into `dir`.
+/// (per comparison, per scenario) and `accuracy.md` (a table per comparison, then where fixed
+/// point vs f64 stands against the [`goals`]) into `dir`.
 pub fn write_accuracy(
     dir: &Path,
     seeds: &[SeedAccuracy],
@@ -533,10 +629,13 @@ pub fn write_accuracy(
     let json = serde_json::to_string_pretty(&by_name).map_err(|e| fail(&json_path, &e))?;
     std::fs::write(&json_path, json + "\n").map_err(|e| fail(&json_path, &e))?;
     let md_path = dir.join("accuracy.md");
-    let md: String = sections
+    let mut md: String = sections
         .iter()
         .map(|(c, rows)| format!("## {}\n\n{}\n", c.title(), table(rows)))
         .collect();
+    if let Some((_, rows)) = sections.iter().find(|(c, _)| *c == Comparison::FixedVsF64) {
+        md += &format!("## {GOALS_TITLE}\n\n{}", goals(rows, seeds));
+    }
     std::fs::write(&md_path, md).map_err(|e| fail(&md_path, &e))?;
     Ok(vec![csv_path, json_path, md_path])
 }
@@ -566,6 +665,82 @@ mod tests {
     fn a_network_without_spikes_reads_as_none_not_as_a_percentage() {
         assert_eq!(matched_cell(1.0, 0), "– (no spikes)");
         assert_eq!(matched_cell(0.5, 10), "50.00 % of 10");
+    }
+
+    fn row(name: &str, mb: SpikeMatch, same_behavior: f64, eb: f64) -> ScenarioAccuracy {
+        ScenarioAccuracy {
+            scenario: name.into(),
+            seeds: 1,
+            robot_steps: 100,
+            mb_spikes: mb,
+            mb_matched: mb.fraction(),
+            bsn_spikes: SpikeMatch::default(),
+            bsn_matched: 1.0,
+            max_weight_diff: 0.0,
+            max_eb_diff_mm: eb,
+            max_final_eb_diff_mm: eb / 2.0,
+            same_behavior,
+            same_behavior_and_reason: same_behavior,
+            outcomes_agree: BTreeMap::new(),
+        }
+    }
+
+    fn seed_of(robot_steps: u32) -> SeedAccuracy {
+        let s = SpikeMatch::default();
+        SeedAccuracy {
+            scenario: "a".into(),
+            seed: 1,
+            robot_steps,
+            mb_spikes: s,
+            bsn_spikes: s,
+            max_weight_diff: 0.0,
+            max_eb_diff_mm: 0.0,
+            final_eb_diff_mm: 0.0,
+            same_behavior: 0,
+            same_behavior_and_reason: 0,
+            outcomes_agree: BTreeMap::new(),
+        }
+    }
+
+    #[test]
+    fn goals_name_who_meets_and_who_misses_each() {
+        let spikes = |matched| SpikeMatch {
+            fixed: 1000,
+            f64: 1000,
+            matched,
+        };
+        let rows = [
+            row("a", spikes(990), 0.995, 0.002),
+            row("b", spikes(989), 0.99, 0.004),
+            row("c", SpikeMatch::default(), 0.5, 0.001),
+        ];
+        let g = goals(&rows, &[seed_of(1000)]);
+        let lines: Vec<&str> = g.lines().collect();
+        assert_eq!(lines.len(), 4, "{g}");
+        // 99.0 % meets the goal, 98.9 % does not; c's MB never spiked: neither.
+        assert!(lines[0].ends_with("met in a; not met in b 98.9 %."), "{g}");
+        // No network spiked in any: no verdict either way.
+        assert!(lines[1].ends_with("met in none; not met in none."), "{g}");
+        assert!(
+            lines[2].ends_with("met in a, b; not met in c 50.0 %."),
+            "{g}"
+        );
+        assert!(
+            lines[3].contains(": met, over episodes of up to 1000"),
+            "{g}"
+        );
+        assert!(
+            lines[3].contains("0.0040 mm at any robot step, 0.0020 mm"),
+            "{g}"
+        );
+        // Too short to speak of the goal's horizon, and over the bound.
+        let short = goals(&[row("a", spikes(990), 1.0, 0.002)], &[seed_of(999)]);
+        assert!(
+            short.contains("not measured: the longest episode compared is 999"),
+            "{short}"
+        );
+        let far = goals(&[row("a", spikes(990), 1.0, 1.0)], &[seed_of(1000)]);
+        assert!(far.contains(": not met, over episodes"), "{far}");
     }
 
     #[test]

@@ -407,6 +407,13 @@ fn dispatch(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
             for (c, rows) in &sections {
                 say!("{}:\n{}", c.title(), accuracy::table(rows));
+                if *c == Comparison::FixedVsF64 {
+                    say!(
+                        "{}:\n{}",
+                        accuracy::GOALS_TITLE,
+                        accuracy::goals(rows, &all)
+                    );
+                }
             }
             let files = accuracy::write_accuracy(&out, &all, &sections)?;
             out_dir.warn_stale(&files);
