@@ -475,14 +475,18 @@ pub const GOALS_TITLE: &str = "Goals, fixed point vs f64";
 /// scenario never drives (no spikes in either arithmetic) is neither.
 pub fn goals(rows: &[ScenarioAccuracy], seeds: &[SeedAccuracy]) -> String {
     let pct = |x: f64| format!("{:.1} %", 100.0 * x);
+    // A figure below its goal is shown rounded down, so that it never reads as the goal.
+    let pct_below = |x: f64| format!("{:.1} %", (1000.0 * x).floor() / 10.0);
     let verdict = |what: String, cells: Vec<(&str, f64)>, goal: f64| {
-        let (met, missed): (Vec<_>, Vec<_>) = cells.into_iter().partition(|&(_, x)| x >= goal);
-        let met: Vec<_> = met.iter().map(|(n, _)| *n).collect();
-        let missed: Vec<_> = missed
-            .iter()
-            .map(|(n, x)| format!("{n} {}", pct(*x)))
-            .collect();
-        let list = |v: &[String]| {
+        let (mut met, mut missed) = (Vec::new(), Vec::new());
+        for (name, x) in cells {
+            if x >= goal {
+                met.push(name.to_string());
+            } else {
+                missed.push(format!("{name} {}", pct_below(x)));
+            }
+        }
+        let list = |v: Vec<String>| {
             if v.is_empty() {
                 "none".to_string()
             } else {
@@ -491,8 +495,8 @@ pub fn goals(rows: &[ScenarioAccuracy], seeds: &[SeedAccuracy]) -> String {
         };
         format!(
             "- {what}: met in {}; not met in {}.\n",
-            list(&met.iter().map(|n| n.to_string()).collect::<Vec<_>>()),
-            list(&missed)
+            list(met),
+            list(missed)
         )
     };
     let spiking = |spikes: fn(&ScenarioAccuracy) -> (SpikeMatch, f64)| {
@@ -713,16 +717,21 @@ mod tests {
             row("a", spikes(990), 0.995, 0.002),
             row("b", spikes(989), 0.99, 0.004),
             row("c", SpikeMatch::default(), 0.5, 0.001),
+            row("d", spikes(1000), 0.989_99, 0.0),
         ];
         let g = goals(&rows, &[seed_of(1000)]);
         let lines: Vec<&str> = g.lines().collect();
         assert_eq!(lines.len(), 4, "{g}");
         // 99.0 % meets the goal, 98.9 % does not; c's MB never spiked: neither.
-        assert!(lines[0].ends_with("met in a; not met in b 98.9 %."), "{g}");
+        assert!(
+            lines[0].ends_with("met in a, d; not met in b 98.9 %."),
+            "{g}"
+        );
         // No network spiked in any: no verdict either way.
         assert!(lines[1].ends_with("met in none; not met in none."), "{g}");
+        // 98.999 % is shown as 98.9 %, never as the goal it misses.
         assert!(
-            lines[2].ends_with("met in a, b; not met in c 50.0 %."),
+            lines[2].ends_with("met in a, b; not met in c 50.0 %, d 98.9 %."),
             "{g}"
         );
         assert!(
