@@ -155,6 +155,25 @@ pub struct SeedAccuracy {
     pub outcomes_agree: BTreeMap<String, bool>,
 }
 
+impl SeedAccuracy {
+    /// Nothing compared yet.
+    fn none(scenario: &str, seed: u64) -> Self {
+        SeedAccuracy {
+            scenario: scenario.into(),
+            seed,
+            robot_steps: 0,
+            mb_spikes: SpikeMatch::default(),
+            bsn_spikes: SpikeMatch::default(),
+            max_weight_diff: 0.0,
+            max_eb_diff_mm: 0.0,
+            final_eb_diff_mm: 0.0,
+            same_behavior: 0,
+            same_behavior_and_reason: 0,
+            outcomes_agree: BTreeMap::new(),
+        }
+    }
+}
+
 /// `Brain<S>` built from `cfg` against `Brain<R>` built from `reference_cfg`, in lockstep on
 /// the frames of the world `Brain<S>` drives.
 fn lockstep<S: Scalar, R: Scalar, const N: usize>(
@@ -167,19 +186,7 @@ fn lockstep<S: Scalar, R: Scalar, const N: usize>(
     let mut fixed = Brain::<S, N>::new(cfg, seed);
     let mut reference = Brain::<R, N>::new(reference_cfg, seed);
     let (mut log_fixed, mut log_ref) = (SpikeLog::default(), SpikeLog::default());
-    let mut acc = SeedAccuracy {
-        scenario: s.experiment.name().into(),
-        seed,
-        robot_steps: 0,
-        mb_spikes: SpikeMatch::default(),
-        bsn_spikes: SpikeMatch::default(),
-        max_weight_diff: 0.0,
-        max_eb_diff_mm: 0.0,
-        final_eb_diff_mm: 0.0,
-        same_behavior: 0,
-        same_behavior_and_reason: 0,
-        outcomes_agree: BTreeMap::new(),
-    };
+    let mut acc = SeedAccuracy::none(s.experiment.name(), seed);
     let unit = brain_core::eb::UNIT_MM as f64;
     let (mut homing_seen, mut at_home) = (false, 0);
     for step in 1..=s.robot_steps {
@@ -499,29 +506,24 @@ pub fn goals(rows: &[ScenarioAccuracy], seeds: &[SeedAccuracy]) -> String {
             list(missed)
         )
     };
-    let spiking = |spikes: fn(&ScenarioAccuracy) -> (SpikeMatch, f64)| {
-        rows.iter()
+    type Spikes = fn(&ScenarioAccuracy) -> (SpikeMatch, f64);
+    let networks: [(&str, Spikes); 2] = [
+        ("MB", |r| (r.mb_spikes, r.mb_matched)),
+        ("BSN", |r| (r.bsn_spikes, r.bsn_matched)),
+    ];
+    let mut out = String::new();
+    for (network, spikes) in networks {
+        let cells = rows
+            .iter()
             .filter(|r| spikes(r).0.fixed.max(spikes(r).0.f64) > 0)
             .map(|r| (r.scenario.as_str(), spikes(r).1))
-            .collect::<Vec<_>>()
-    };
-    let mut out = String::new();
-    out += &verdict(
-        format!(
-            "MB spikes matched within ±1 network step ≥ {}",
+            .collect();
+        let what = format!(
+            "{network} spikes matched within ±1 network step ≥ {}",
             pct(SPIKE_GOAL)
-        ),
-        spiking(|r| (r.mb_spikes, r.mb_matched)),
-        SPIKE_GOAL,
-    );
-    out += &verdict(
-        format!(
-            "BSN spikes matched within ±1 network step ≥ {}",
-            pct(SPIKE_GOAL)
-        ),
-        spiking(|r| (r.bsn_spikes, r.bsn_matched)),
-        SPIKE_GOAL,
-    );
+        );
+        out += &verdict(what, cells, SPIKE_GOAL);
+    }
     out += &verdict(
         format!(
             "the same behavior in ≥ {} of robot steps",
@@ -690,19 +692,9 @@ mod tests {
     }
 
     fn seed_of(robot_steps: u32) -> SeedAccuracy {
-        let s = SpikeMatch::default();
         SeedAccuracy {
-            scenario: "a".into(),
-            seed: 1,
             robot_steps,
-            mb_spikes: s,
-            bsn_spikes: s,
-            max_weight_diff: 0.0,
-            max_eb_diff_mm: 0.0,
-            final_eb_diff_mm: 0.0,
-            same_behavior: 0,
-            same_behavior_and_reason: 0,
-            outcomes_agree: BTreeMap::new(),
+            ..SeedAccuracy::none("a", 1)
         }
     }
 
