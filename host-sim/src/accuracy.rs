@@ -78,9 +78,14 @@ pub struct SpikeMatch {
 }
 
 impl SpikeMatch {
+    /// The spikes of the side that spiked more: what the matched fraction is of.
+    pub fn spikes(&self) -> u64 {
+        self.fixed.max(self.f64)
+    }
+
     /// `matched / max(fixed, f64)`, 1 when neither spiked.
     pub fn fraction(&self) -> f64 {
-        let n = self.fixed.max(self.f64);
+        let n = self.spikes();
         if n == 0 {
             1.0
         } else {
@@ -453,8 +458,8 @@ pub fn table(rows: &[ScenarioAccuracy]) -> String {
             r.scenario,
             r.seeds,
             r.robot_steps,
-            matched_cell(r.mb_matched, r.mb_spikes.fixed.max(r.mb_spikes.f64)),
-            matched_cell(r.bsn_matched, r.bsn_spikes.fixed.max(r.bsn_spikes.f64)),
+            matched_cell(r.mb_matched, r.mb_spikes.spikes()),
+            matched_cell(r.bsn_matched, r.bsn_spikes.spikes()),
             r.max_weight_diff,
             r.max_eb_diff_mm,
             100.0 * r.same_behavior,
@@ -506,17 +511,14 @@ pub fn goals(rows: &[ScenarioAccuracy], seeds: &[SeedAccuracy]) -> String {
             list(missed)
         )
     };
-    type Spikes = fn(&ScenarioAccuracy) -> (SpikeMatch, f64);
-    let networks: [(&str, Spikes); 2] = [
-        ("MB", |r| (r.mb_spikes, r.mb_matched)),
-        ("BSN", |r| (r.bsn_spikes, r.bsn_matched)),
-    ];
+    type Network = fn(&ScenarioAccuracy) -> SpikeMatch;
+    let networks: [(&str, Network); 2] = [("MB", |r| r.mb_spikes), ("BSN", |r| r.bsn_spikes)];
     let mut out = String::new();
     for (network, spikes) in networks {
         let cells = rows
             .iter()
-            .filter(|r| spikes(r).0.fixed.max(spikes(r).0.f64) > 0)
-            .map(|r| (r.scenario.as_str(), spikes(r).1))
+            .filter(|r| spikes(r).spikes() > 0)
+            .map(|r| (r.scenario.as_str(), spikes(r).fraction()))
             .collect();
         let what = format!(
             "{network} spikes matched within ±1 network step ≥ {}",
